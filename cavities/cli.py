@@ -1,0 +1,138 @@
+"""Command line: ``cavities list | run | figure | replot``.
+
+FiPy inspects ``sys.argv`` for its own flags (``--petsc``, ``--inline``,
+``--cache``, ...) when it is imported.  This module parses our arguments first
+and imports FiPy with a clean ``sys.argv``, so no value of ours can select a
+FiPy solver or option by accident.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+from .parameters import ParameterError
+
+#: FiPy's own command-line flags (fipy/tools/parser.py, fipy/solvers, fipy/tools/inline.py)
+FIPY_FLAGS = ("--petsc", "--trilinos", "--scipy", "--pyamgx", "--inline", "--cache", "--no-cache",
+              "--lsmlib", "--skfmm")
+
+
+def _value(text):
+    low = text.strip().lower()
+    if low in ("none", "null"):
+        return None
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return int(text) if low.lstrip("+-").isdigit() else float(text)
+    except ValueError:
+        return text
+
+
+def _set_pairs(pairs):
+    out = {}
+    for pair in pairs or []:
+        if "=" not in pair:
+            raise ParameterError(f"--set expects NAME=VALUE, got {pair!r}")
+        k, v = pair.split("=", 1)
+        out[k.strip()] = _value(v)
+    return out
+
+
+def _times(text):
+    if text is None:
+        return None
+    try:
+        return tuple(float(t) for t in text.split(","))
+    except ValueError:
+        raise ParameterError(f"--times expects comma-separated numbers, got {text!r}") from None
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="cavities", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="scenes, presets, parameters and figures")
+    r = sub.add_parser("run", help="run a scene and save result.npz/result.json")
+    r.add_argument("scene")
+    r.add_argument("--preset")
+    r.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE")
+    r.add_argument("--cells", type=int)
+    r.add_argument("--t-end", type=float)
+    r.add_argument("--times")
+    r.add_argument("--out", default="run")
+    r.add_argument("--format", choices=("npz", "xdmf"), default="npz")
+    r.add_argument("--checkpoint", help="checkpoint file (.npz) written during the run")
+    r.add_argument("--resume", action="store_true", help="continue from --checkpoint")
+    r.add_argument("--quiet", action="store_true", help="no progress line")
+    f = sub.add_parser("figure", help="compute (if needed) and plot a thesis figure")
+    f.add_argument("id")
+    f.add_argument("--quick", action="store_true", help="low-resolution preview")
+    f.add_argument("--out", default="figures")
+    f.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
+    p.add_argument("id")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--out", default="figures")
+    return ap
+
+
+def _import_fipy_cleanly():
+    os.environ.setdefault("FIPY_SOLVERS", "scipy")
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    argv, sys.argv = sys.argv, sys.argv[:1]
+    try:
+        import fipy  # noqa: F401
+    finally:
+        sys.argv = argv
+
+
+def _list():
+    from . import figures, parameters, scenes
+    print("scenes:")
+    for s in scenes.SCENES.values():
+        print(f"  {s.name:18s} {s.description}  [{s.equations}; preset {s.preset}; cells {s.cells}; "
+              f"t_end {s.t_end:g}]")
+        for k, o in s.options.items():
+            print(f"      {k:16s} default {o.default!r:8}  range {o.allowed if o.allowed else 'any'}  {o.doc}")
+    print("parameters (--set NAME=VALUE; Gamma sets Gamma1 = Gamma2 = Gamma3):")
+    for k, (doc, rng, default) in parameters.describe().items():
+        print(f"  {k:10s} default {default:<8g} range {rng:22s} {doc}")
+    print("presets:", ", ".join(parameters.PRESETS))
+    print("figures:", ", ".join(figures.FIGURES))
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    _import_fipy_cleanly()
+    try:
+        if args.command == "list":
+            _list()
+        elif args.command == "run":
+            from . import runner
+            res = runner.run(args.scene, preset=args.preset, set_values=_set_pairs(args.set),
+                             cells=args.cells, t_end=args.t_end, times=_times(args.times),
+                             out=args.out, fmt=args.format, progress=not args.quiet,
+                             checkpoint=args.checkpoint, resume=args.resume)
+            m = res.meta
+            print(json.dumps({"out": args.out, "status": m["status"], "t_reached": m["t_reached"],
+                              "wall_time": round(m["wall_time"], 3), **m["stats"]}))
+        elif args.command == "figure":
+            from . import figures
+            print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet))
+        elif args.command == "replot":
+            from . import figures
+            base = os.path.join(args.out, "quick") if args.quick else args.out
+            print(figures.replot(args.id, base, quick=args.quick))
+    except ParameterError as err:
+        print(f"cavities: error: {err}", file=sys.stderr)
+        return 2
+    except RuntimeError as err:
+        print(f"cavities: run failed: {err}", file=sys.stderr)
+        return 3
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

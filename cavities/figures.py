@@ -1,0 +1,228 @@
+"""Thesis figures: compute what is missing, save the data, plot from the data.
+
+Each figure has a ``compute`` step (runs scenes; every case is cached as
+``<data>/<figure>/<case>/result.{npz,json}`` and reused when its settings match)
+and a ``plot`` step that reads only those files and writes ``<out>/<figure>.png``
+plus ``<out>/<figure>.json`` with the numbers the figure shows.  ``quick=True``
+runs a low-resolution version (for tests and previews) into separate folders.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from typing import Callable, Dict, List
+
+import numpy as np
+
+from .parameters import ParameterError, Parameters
+from .results import Result, _jsonable
+
+
+@dataclass(frozen=True)
+class Case:
+    """One scene run behind a figure."""
+
+    name: str
+    scene: str
+    set_values: Dict
+    cells: int
+    t_end: float = None
+    times: tuple = None
+
+
+@dataclass(frozen=True)
+class Figure:
+    id: str
+    chapter: int
+    caption: str
+    cases: Callable[[bool], List[Case]]
+    plot: Callable[[Dict[str, Result], str, bool], Dict]
+
+
+def _matches(meta, case):
+    return (meta.get("scene") == case.scene and meta.get("cells") == case.cells
+            and meta.get("status") in ("complete", "steady")
+            and all(meta.get("parameters", {}).get(k, meta.get("options", {}).get(k)) == v
+                    for k, v in case.set_values.items())
+            and (case.t_end is None or meta.get("t_end") == case.t_end))
+
+
+def compute(fig, data_dir, quick=False, progress=True):
+    """Run (or reuse) every case of ``fig``; returns {case name: Result}."""
+    from . import runner
+
+    results = {}
+    for case in fig.cases(quick):
+        out = os.path.join(data_dir, fig.id, case.name)
+        try:
+            cached = Result.load(out)
+        except (FileNotFoundError, OSError, ValueError):
+            cached = None
+        if cached is not None and _matches(cached.meta, case):
+            results[case.name] = cached
+            continue
+        results[case.name] = runner.run(case.scene, set_values=case.set_values, cells=case.cells,
+                                        t_end=case.t_end, times=case.times, out=out,
+                                        progress=progress)
+    return results
+
+
+def make(fig_id, out_dir="figures", quick=False, progress=True):
+    """Compute and plot one figure; returns the path of the PNG."""
+    if fig_id not in FIGURES:
+        raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
+    fig = FIGURES[fig_id]
+    base = os.path.join(out_dir, "quick") if quick else out_dir
+    results = compute(fig, os.path.join(base, "data"), quick, progress)
+    return replot(fig_id, base, results, quick)
+
+
+def replot(fig_id, base, results=None, quick=False):
+    """Plot a figure from its saved data alone."""
+    import matplotlib
+    matplotlib.use("Agg")
+    fig = FIGURES[fig_id]
+    if results is None:
+        results = {c.name: Result.load(os.path.join(base, "data", fig_id, c.name))
+                   for c in fig.cases(quick)}
+    os.makedirs(base, exist_ok=True)
+    png = os.path.join(base, f"{fig_id}.png")
+    summary = fig.plot(results, png)
+    with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
+        json.dump(_jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
+    return png
+
+
+def _shades(n, cmap):
+    import matplotlib.pyplot as plt
+    return [plt.get_cmap(cmap)(0.3 + 0.7 * i / max(1, n - 1)) for i in range(n)]
+
+
+# -- Fig 2.4 --------------------------------------------------------------------
+def _cases_2_4(quick):
+    return [Case("gas-liquid", "gas-liquid", {}, cells=200 if quick else 500,
+                 t_end=0.01 if quick else None)]
+
+
+def _plot_2_4(results, png):
+    import matplotlib.pyplot as plt
+    from . import physics
+    r = results["gas-liquid"]
+    p = Parameters(**r.meta["parameters"])
+    lo, hi = physics.gas_liquid_binodal(p)
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    for t, phi, c in zip(r.t, r["phi_g"], _shades(len(r.t), "Reds")):
+        ax.plot(r.x, phi, color=c, lw=1, label=f"t = {t:g}")
+    for b in (lo, hi):
+        ax.axhline(b, color="k", ls=":", lw=0.8)
+    ax.set(xlabel="x", ylabel=r"$\phi_g$", ylim=(0, 1), xlim=(0, 1),
+           title=rf"gas-liquid separation, $M_r$={p.Mr:g}, $\chi_{{gl}}$={p.chi_gl:g}, $\Gamma$={p.Gamma:g}")
+    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    final = r["phi_g"][-1]
+    return {"binodal": [lo, hi], "final_min": float(final.min()), "final_max": float(final.max()),
+            "times": r.t.tolist()}
+
+
+# -- Fig 2.5 --------------------------------------------------------------------
+FIG2_5_GAMMAS = (1e-6, 1e-5, 1e-4, 1e-3)
+FIG2_5_QUICK_GAMMAS = (1e-3, 1e-4)
+
+
+def fig2_5_case(Gamma2, quick=False):
+    """Resolution: >= 4 cells per sqrt(Gamma2) on [0, 0.3] (cavity + interface)."""
+    if quick:
+        return Case(f"Gamma2={Gamma2:g}", "liquid-solid", {"Gamma2": Gamma2}, cells=200, t_end=10.0)
+    dx = min(2e-3, np.sqrt(Gamma2) / 4)
+    settings = {"Gamma2": Gamma2}
+    if dx < 2e-3:
+        settings["refine_dx"] = float(dx)
+    return Case(f"Gamma2={Gamma2:g}", "liquid-solid", settings, cells=350)
+
+
+def _cases_2_5(quick):
+    return [fig2_5_case(g, quick) for g in (FIG2_5_QUICK_GAMMAS if quick else FIG2_5_GAMMAS)]
+
+
+def rms_against_sharp(result):
+    """Volume-weighted RMS of phi(x) - phi_sharp(x) over the domain at the final time."""
+    from .analysis import sharp_interface
+    p = Parameters(**result.meta["parameters"])
+    sharp = sharp_interface.solve(p)
+    x = result.x
+    faces = np.concatenate([[0.0], (x[:-1] + x[1:]) / 2, [result.meta["domain"]["length"]]])
+    dx = np.diff(faces)
+    err = result["phi"][-1] - sharp.porosity(x)
+    return float(np.sqrt(np.sum(dx * err**2) / np.sum(dx))), sharp
+
+
+def _plot_2_5(results, png):
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    names = sorted(results, key=lambda n: -results[n].meta["parameters"]["Gamma2"])
+    gammas, errs = [], []
+    sharp = None
+    for name, c in zip(names, _shades(len(names), "viridis_r")):
+        r = results[name]
+        e, sharp = rms_against_sharp(r)
+        G = r.meta["parameters"]["Gamma2"]
+        gammas.append(G)
+        errs.append(e)
+        ax.plot(r.x, r["phi"][-1], color=c, lw=1.2, label=rf"$\Gamma_2$ = {G:g}")
+    xs = np.linspace(0, 1, 801)
+    ax.plot(xs, sharp.porosity(xs), color="tab:orange", ls="--", lw=1.5, label="sharp interface (App. B)")
+    ax.set(xlabel="x", ylabel=r"$\phi$", xlim=(0, 1), ylim=(0.2, 1.02))
+    ax.legend(fontsize=8, loc="upper right")
+    inset = ax.inset_axes([0.45, 0.12, 0.3, 0.3])
+    inset.loglog(gammas, errs, "ko-", ms=3)
+    inset.set_xlabel(r"$\Gamma_2$", fontsize=8)
+    inset.set_ylabel(r"$\bar e_{rms}$", fontsize=8)
+    inset.tick_params(labelsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    order = np.argsort(gammas)
+    return {"Gamma2": [gammas[i] for i in order], "rms": [errs[i] for i in order],
+            "delta_sharp": sharp.delta, "phi_right_sharp": sharp.phi_right}
+
+
+# -- Fig 2.6 --------------------------------------------------------------------
+def _cases_2_6(quick):
+    return [Case("rigid-imbibition", "rigid-imbibition", {}, cells=200 if quick else 500,
+                 t_end=0.35 if quick else None)]
+
+
+def front_position(x, S_g, level=0.5):
+    """First x where S_g rises through ``level`` (linear interpolation)."""
+    i = int(np.argmax(S_g > level))
+    if i == 0:
+        return float(x[0])
+    return float(x[i - 1] + (level - S_g[i - 1]) * (x[i] - x[i - 1]) / (S_g[i] - S_g[i - 1]))
+
+
+def _plot_2_6(results, png):
+    import matplotlib.pyplot as plt
+    r = results["rigid-imbibition"]
+    fig, ax = plt.subplots(figsize=(6.5, 3.5))
+    fronts = []
+    for t, S, c in zip(r.t, r["S_g"], _shades(len(r.t), "Blues")):
+        fronts.append(front_position(r.x, S))
+        if t > 0:
+            ax.plot(r.x, 1 - S, color=c, lw=1.2, label=f"t = {t:g}")
+    ax.set(xlabel="x", ylabel=r"$S_l$", xlim=(0, 1), ylim=(0, 1.05), title="imbibition into a rigid medium")
+    ax.legend(fontsize=8, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    return {"times": r.t.tolist(), "front": fronts}
+
+
+FIGURES: Dict[str, Figure] = {
+    "fig2_4": Figure("fig2_4", 2, "Gas-liquid phase separation (2.46)-(2.47)", _cases_2_4, _plot_2_4),
+    "fig2_5": Figure("fig2_5", 2, "Steady through-flow compression against Appendix B",
+                     _cases_2_5, _plot_2_5),
+    "fig2_6": Figure("fig2_6", 2, "Liquid injection into a rigid porous medium", _cases_2_6, _plot_2_6),
+}

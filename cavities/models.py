@@ -1,0 +1,308 @@
+"""FiPy models: coupled CellVariables and split (second-order) equations.
+
+Each fourth-order Cahn-Hilliard-type equation is split into an evolution
+equation for a volume fraction and an equation for its chemical potential; the
+pairs (and the damage equation, where there is a solid) are coupled with ``&``
+and swept together.  Every nonlinearity is Newton-linearised about the current
+iterate: the homogeneous potentials through :class:`~cavities.terms.NewtonSourceTerm`,
+the mobilities through :class:`~cavities.terms.NewtonMobilityFlux`.  The
+capillary (gradient) terms through :class:`~cavities.terms.CapillaryPotential`.
+
+A model creates only the variables its scene needs:
+
+==================  ==========================  ============================
+model               unknowns                    thesis
+==================  ==========================  ============================
+GasLiquidModel      phi_g, mu_g                 (2.46)-(2.47)
+LiquidSolidModel    phi, mu_l, d                (2.38), (2.48)-(2.49)
+RigidModel          S_g, mu                     (2.54)-(2.56)
+==================  ==========================  ============================
+"""
+from __future__ import annotations
+
+from typing import Dict
+
+import numpy as np
+import fipy as fp
+
+from . import physics
+from .terms import CapillaryPotential, CellCoefficient, NewtonMobilityFlux, NewtonSourceTerm, face_variable
+
+
+class InadmissibleState(RuntimeError):
+    """A sweep produced NaN or a volume fraction outside (0, 1)."""
+
+
+class Model:
+    """Common machinery: variables, sweeps, state save/restore, admissibility."""
+
+    #: names of the evolved (conserved) fields, the ones checked for convergence
+    evolved: tuple = ()
+    #: names of the fields that must stay in the open interval (0, 1)
+    fractions: tuple = ()
+
+    def __init__(self, domain, params, options):
+        self.domain, self.params, self.options = domain, params, dict(options)
+        self.mesh = domain.mesh
+        self.variables: Dict[str, fp.CellVariable] = {}
+        self._fluxes = []
+        self.equation = None
+
+    # -- building -----------------------------------------------------------
+    def cell_variable(self, name, value=0.0, old=True):
+        var = fp.CellVariable(mesh=self.mesh, name=name, value=value, hasOld=old)
+        self.variables[name] = var
+        return var
+
+    def coefficient(self, value=0.0):
+        return CellCoefficient(mesh=self.mesh, value=value)
+
+    def capillary(self, phi, Gamma):
+        """-Gamma[(1-phi) lap phi + |grad phi|^2/2], Newton-linearised (CapillaryPotential)."""
+        cap = CapillaryPotential(phi, Gamma, newton=self.options.get("newton_capillary", True))
+        self._fluxes.append(cap)
+        return cap.term
+
+    def mobility_flux(self, phi, mu, mobility, scale=1.0, advection=None):
+        """div(M(phi) grad mu - a phi), Newton-linearised (see NewtonMobilityFlux)."""
+        flux = NewtonMobilityFlux(phi, mu, mobility, scale=scale, advection=advection,
+                                  newton=self.options.get("newton_mobility", True))
+        self._fluxes.append(flux)
+        return flux.term
+
+    # -- stepping -----------------------------------------------------------
+    def update_coefficients(self):
+        for flux in self._fluxes:
+            flux.update()
+
+    def update_old(self):
+        for var in self.variables.values():
+            if var._old is not None:
+                var.updateOld()
+
+    def sweep(self, dt, solver):
+        self.update_coefficients()
+        return self.equation.sweep(dt=dt, solver=solver)
+
+    def get_state(self):
+        return {name: np.array(var.value) for name, var in self.variables.items()}
+
+    def set_state(self, state, old=True):
+        for name, value in state.items():
+            var = self.variables[name]
+            var.setValue(value)
+            if old and var._old is not None:
+                var.updateOld()
+
+    def check_admissible(self):
+        for name, var in self.variables.items():
+            v = np.asarray(var.value)
+            if not np.all(np.isfinite(v)):
+                raise InadmissibleState(f"{name} is not finite")
+        for name in self.fractions:
+            v = np.asarray(self.variables[name].value)
+            if v.min() <= 0.0 or v.max() >= 1.0:
+                raise InadmissibleState(
+                    f"{name} left (0, 1): min {v.min():.3g}, max {v.max():.3g}")
+
+    def evolved_values(self):
+        return {name: np.array(self.variables[name].value) for name in self.evolved}
+
+    # -- output -------------------------------------------------------------
+    def fields(self) -> Dict[str, np.ndarray]:
+        raise NotImplementedError
+
+    def totals(self) -> Dict[str, float]:
+        """Domain integrals of the conserved quantities."""
+        raise NotImplementedError
+
+
+def _mu_equation(mu, homogeneous, capillary):
+    """mu = h(x*) + sum_j dh/dx_j (x_j - x_j*) + capillary terms, as FiPy terms.
+
+    ``homogeneous`` is a list of (coefficient variable, unknown) pairs for the
+    Newton part plus a constant coefficient holding h* - sum_j dh_j x_j*."""
+    newton_terms, constant = homogeneous
+    rhs = constant
+    for coeff, var in newton_terms:
+        rhs = NewtonSourceTerm(coeff=coeff, var=var) + rhs
+    return fp.ImplicitSourceTerm(coeff=1.0, var=mu) == rhs + capillary
+
+
+class GasLiquidModel(Model):
+    """Gas-liquid phase separation without solid (thesis (2.46)-(2.47)).
+
+    dphi_g/dt = Mr d/dx[phi_g d mu_g/dx],
+    mu_g = log phi_g + chi_gl (1-phi_g)^2 - Gamma[(1/2)|grad phi_g|^2 + (1-phi_g) lap phi_g],
+    written as (1-phi) lap phi = div((1-phi) grad phi) + |grad phi|^2.
+    """
+
+    evolved = ("phi_g",)
+    fractions = ("phi_g",)
+
+    def __init__(self, domain, params, options, phi_g0):
+        super().__init__(domain, params, options)
+        p = params
+        phi = self.cell_variable("phi_g", phi_g0)
+        mu = self.cell_variable("mu_g", 0.0, old=False)
+        self.h_phi, self.h_const = self.coefficient(), self.coefficient()
+        Mr = p.Mr
+        evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
+            phi, mu, lambda f: (f, np.ones_like(f)), scale=Mr)
+        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma))
+        self.equation = evolution & potential
+        self.phi_g, self.mu_g = phi, mu
+        self._init_mu()
+
+    def _init_mu(self):
+        self.update_coefficients()
+        h, _ = physics.gas_liquid_potential(np.asarray(self.phi_g.value), self.params)
+        self.mu_g.setValue(h)
+
+    def update_coefficients(self):
+        super().update_coefficients()
+        p, phi = self.params, np.asarray(self.phi_g.value)
+        h, dh = physics.gas_liquid_potential(phi, p)
+        self.h_phi.setValue(dh)
+        self.h_const.setValue(h - dh * phi)
+
+    def fields(self):
+        return {"phi_g": np.array(self.phi_g.value)}
+
+    def totals(self):
+        return {"gas": self.domain.integrate(self.phi_g.value)}
+
+
+class LiquidSolidModel(Model):
+    """Fluid-driven deformation of a saturated packing (thesis (2.38), (2.48)-(2.49)).
+
+    dphi/dt + Q0 dphi/dx = d/dx[(1-phi) phi d mu/dx],   mu = sigma'_xx(phi, d) + Psi,
+    Psi = m Pi_l(phi) - Gamma_2 [(1-phi) lap phi + (1/2)|grad phi|^2],
+    4(1-Theta)(1-d)W^+ + 4 kappa_c L_d d_XX = kappa_c d,   d_XX = J d/dx(J dd/dx).
+
+    ``m`` is the scene option ``mixing`` (1 in the printed (2.49)); see
+    ``docs/thesis-errata.md`` for why Fig 2.5 needs m = 0.  Boundaries: the liquid
+    flux relative to the solid is Q0 at both ends, so the porosity flux is Q0 in
+    at the left and Q0 out at the right and no solid crosses (2.53).
+    """
+
+    evolved = ("phi", "d")
+    fractions = ("phi",)
+
+    def __init__(self, domain, params, options, phi_init, d_init=None):
+        super().__init__(domain, params, options)
+        p = params
+        self.mixing = float(options.get("mixing", 1.0))
+        phi = self.cell_variable("phi", phi_init)
+        mu = self.cell_variable("mu_l", 0.0, old=False)
+        d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
+        d = self.cell_variable("d", d0)
+        self.phi, self.mu, self.d = phi, mu, d
+        m = self.mesh
+        # potential equation coefficients
+        self.h_phi, self.h_d, self.h_const = self.coefficient(), self.coefficient(), self.coefficient()
+        # damage equation coefficients (divided by kappa_c)
+        self.dmg_diag, self.dmg_phi, self.dmg_const = self.coefficient(), self.coefficient(), self.coefficient()
+        self.dmg_face = face_variable(m)
+
+        Q0 = p.Q0
+        # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
+        inflow = -Q0 * (domain.boundary_weights("left") + domain.boundary_weights("right"))
+        evolution = (fp.TransientTerm(var=phi)
+                     == self.mobility_flux(phi, mu, lambda f: (f * (1 - f), 1 - 2 * f),
+                                           advection=domain.flow_velocity(Q0).value)
+                     + self.coefficient(inflow))
+        potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
+                                 self.capillary(phi, p.Gamma2))
+        damage = (NewtonSourceTerm(coeff=self.dmg_diag, var=d)
+                  - fp.DiffusionTerm(coeff=self.dmg_face, var=d)
+                  - NewtonSourceTerm(coeff=self.dmg_phi, var=phi) == self.dmg_const)
+        self.equation = evolution & potential & damage
+        self.update_coefficients()
+        self.mu.setValue(self._homogeneous()[0])
+
+    def _homogeneous(self):
+        """h(phi, d) = sigma'_xx + m Pi_l and its partial derivatives."""
+        p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
+        s = physics.effective_stress(phi, d, p)
+        ds_dphi, ds_dd = physics.effective_stress_derivatives(phi, d, p)
+        Pi, dPi = physics.liquid_solid_potential(phi, p)
+        return s + self.mixing * Pi, ds_dphi + self.mixing * dPi, ds_dd
+
+    def update_coefficients(self):
+        super().update_coefficients()
+        p = self.params
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        h, h_phi, h_d = self._homogeneous()
+        self.h_phi.setValue(h_phi)
+        self.h_d.setValue(h_d)
+        self.h_const.setValue(h - h_phi * phi - h_d * d)
+        phi_f = np.asarray(self.phi.arithmeticFaceValue)
+        # damage (2.38) / (kappa_c J), Newton in (phi, d); 1/J lagged
+        W, dW = physics.tensile_energy_of_porosity(phi, p)
+        J = physics.jacobian(phi, p.phi0)
+        a = 4.0 * (1.0 - p.Theta) / p.kappa_c
+        self.dmg_diag.setValue((1.0 + a * W) / J)
+        self.dmg_phi.setValue(a * (1.0 - d) * dW / J)
+        self.dmg_const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
+        self.dmg_face.setValue(4.0 * p.L_d * physics.jacobian(phi_f, p.phi0))
+
+    def fields(self):
+        phi, d = np.array(self.phi.value), np.array(self.d.value)
+        return {"phi": phi, "d": d, "sigma": physics.effective_stress(phi, d, self.params)}
+
+    def totals(self):
+        return {"solid": self.domain.integrate(1.0 - np.asarray(self.phi.value))}
+
+
+class RigidModel(Model):
+    """Two-phase flow in a rigid medium of porosity phi (thesis (2.54)-(2.56)).
+
+    phi dS/dt + Q0 dS/dx + d/dx[(1-S) w_g - S w_l] = 0 (the phi on dS/dt is
+    missing in the printed (2.54); see docs/thesis-errata.md).  With (2.55)-(2.56)
+    the capillary flux is -phi S(1-S) d/dx(Mr mu_g - mu_l), so one potential
+    mu = Mr mu_g - mu_l = Mr log S - log(1-S) + chi'[Mr(1-S) - S] - (Mr+1) Gamma' lap S
+    carries it.  Boundaries: only liquid enters at the left (gas flux 0); at
+    the right the mixture leaves by advection (gas flux Q0 S); no capillary flux
+    and dS/dx = 0 at both ends.
+    """
+
+    evolved = ("S_g",)
+    fractions = ("S_g",)
+
+    def __init__(self, domain, params, options, S_init):
+        super().__init__(domain, params, options)
+        p = params
+        self.chi_prime = float(options["chi_prime"])
+        self.Gamma_prime = float(options["Gamma_prime"])
+        S = self.cell_variable("S_g", S_init)
+        mu = self.cell_variable("mu", 0.0, old=False)
+        self.S, self.mu = S, mu
+        self.h_S, self.h_const = self.coefficient(), self.coefficient()
+        speed = p.Q0 / p.phi0
+        outflow = speed * domain.boundary_weights("right")
+        evolution = (fp.TransientTerm(var=S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
+                     == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
+                                           advection=domain.flow_velocity(speed).value))
+        capillary = -fp.DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
+        potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
+        self.equation = evolution & potential
+        self.update_coefficients()
+        self.mu.setValue(self._homogeneous()[0])
+
+    def _homogeneous(self):
+        S, Mr = np.asarray(self.S.value), self.params.Mr
+        mu_g, mu_l, dmu_g, dmu_l = physics.rigid_potentials(S, self.chi_prime)
+        return Mr * mu_g - mu_l, Mr * dmu_g - dmu_l
+
+    def update_coefficients(self):
+        super().update_coefficients()
+        h, dh = self._homogeneous()
+        self.h_S.setValue(dh)
+        self.h_const.setValue(h - dh * np.asarray(self.S.value))
+
+    def fields(self):
+        return {"S_g": np.array(self.S.value)}
+
+    def totals(self):
+        return {"gas": self.params.phi0 * self.domain.integrate(self.S.value)}

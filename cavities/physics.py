@@ -1,0 +1,218 @@
+"""The free energy of the model and everything derived from it, written once.
+
+All functions take numpy arrays (or scalars) of the *true* volume fractions and
+return arrays; the FiPy models, the linear stability analysis and the reduced
+models all import them from here.  Partial derivatives are given in closed form
+for the Newton linearisation of the models (checked against finite differences
+in ``tests/test_physics.py``).
+
+Notation: ``phi_g`` gas fraction, ``phi`` porosity, ``phi_l = phi - phi_g``,
+``phi_s = 1 - phi``; ``d`` damage; ``p`` a :class:`~cavities.parameters.Parameters`.
+Equation numbers refer to the thesis.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import optimize
+
+# ---------------------------------------------------------------------------
+# Mechanics: (2.41)-(2.44), (2.22b)
+# ---------------------------------------------------------------------------
+
+
+def jacobian(phi, phi0):
+    """J = (1 - phi_0)/(1 - phi), the ratio of current to reference volume (2.44)."""
+    return (1.0 - phi0) / (1.0 - phi)
+
+
+def djacobian_dphi(phi, phi0):
+    return (1.0 - phi0) / (1.0 - phi) ** 2
+
+
+def porosity_from_jacobian(J, phi0):
+    """Inverse of (2.44)."""
+    return 1.0 - (1.0 - phi0) / J
+
+
+def sigma0(J, D, varsigma):
+    """Undamaged neo-Hookean effective stress sigma'_0(J) (2.42); tension positive."""
+    return (J - 1.0 / J + varsigma * np.log(J) / J) / D
+
+
+def dsigma0_dJ(J, D, varsigma):
+    return (1.0 + 1.0 / J**2 + varsigma * (1.0 - np.log(J)) / J**2) / D
+
+
+def strain_energy(J, D, varsigma):
+    """Neo-Hookean strain energy W_el^0(J) of (2.43); dW/dJ = sigma'_0."""
+    logJ = np.log(J)
+    return (J**2 - 1.0 - 2.0 * logJ + varsigma * logJ**2) / (2.0 * D)
+
+
+def tensile_energy(J, D, varsigma):
+    """W^+ (2.43): the strain energy where J > 1 (tension), zero in compression."""
+    return np.where(J > 1.0, strain_energy(J, D, varsigma), 0.0)
+
+
+def compressive_energy(J, D, varsigma):
+    """W^- (A.12): the strain energy where J < 1."""
+    return np.where(J < 1.0, strain_energy(J, D, varsigma), 0.0)
+
+
+def degradation(d, Theta):
+    """g(d) = (1 - Theta)(1 - d)^2 + Theta (2.22b)."""
+    return (1.0 - Theta) * (1.0 - d) ** 2 + Theta
+
+
+def ddegradation(d, Theta):
+    return -2.0 * (1.0 - Theta) * (1.0 - d)
+
+
+def effective_stress(phi, d, p):
+    """sigma'_xx (2.41): sigma'_0 in compression, g(d) sigma'_0 in tension."""
+    J = jacobian(phi, p.phi0)
+    s0 = sigma0(J, p.D, p.varsigma)
+    return np.where(J > 1.0, degradation(d, p.Theta) * s0, s0)
+
+
+def effective_stress_derivatives(phi, d, p):
+    """(d sigma'_xx/d phi, d sigma'_xx/d d) of (2.41)."""
+    J = jacobian(phi, p.phi0)
+    tension = J > 1.0
+    ds_dphi = dsigma0_dJ(J, p.D, p.varsigma) * djacobian_dphi(phi, p.phi0)
+    ds_dphi = np.where(tension, degradation(d, p.Theta) * ds_dphi, ds_dphi)
+    ds_dd = np.where(tension, ddegradation(d, p.Theta) * sigma0(J, p.D, p.varsigma), 0.0)
+    return ds_dphi, ds_dd
+
+
+def tensile_energy_of_porosity(phi, p):
+    """(W^+, dW^+/d phi) as functions of porosity, for the damage equation (2.38)."""
+    J = jacobian(phi, p.phi0)
+    W = tensile_energy(J, p.D, p.varsigma)
+    dW = np.where(J > 1.0, sigma0(J, p.D, p.varsigma) * djacobian_dphi(phi, p.phi0), 0.0)
+    return W, dW
+
+
+def damage_local(phi, p):
+    """Damage of (2.38) without its gradient term (L_d -> 0):
+    d = 4(1-Theta)W^+ / (kappa_c + 4(1-Theta)W^+)."""
+    W, _ = tensile_energy_of_porosity(phi, p)
+    a = 4.0 * (1.0 - p.Theta) * W
+    return a / (p.kappa_c + a)
+
+
+# ---------------------------------------------------------------------------
+# Mixing energy and interaction potentials: (2.20), (2.40)
+# ---------------------------------------------------------------------------
+
+
+def _xlogx(x):
+    x = np.asarray(x, dtype=float)
+    return np.where(x > 0, x * np.log(np.where(x > 0, x, 1.0)), 0.0)
+
+
+def mixing_energy(phi_g, phi, p):
+    """psi_mix / (E_mix J) of (2.20): the mixing energy per unit current volume."""
+    phi_l = phi - phi_g
+    phi_s = 1.0 - phi
+    return (_xlogx(phi_g) + _xlogx(phi_l) + p.chi_gs * phi_g * phi_s
+            + p.chi_gl * phi_g * phi_l + p.chi_gsl * phi_g * phi_s * phi_l)
+
+
+def interaction_potentials(phi_g, phi, p):
+    """(Pi_g, Pi_l) of (2.40); (2.40b) printed with chi_gst, read as chi_gsl.
+
+    These are the derivatives of J*psi_mix with respect to the *nominal* gas and
+    liquid fractions (A.15)-(A.17), up to additive constants."""
+    phi_l = phi - phi_g
+    phi_s = 1.0 - phi
+    Pi_g = (np.log(phi_g) + phi_s + (1.0 - phi_g) * (p.chi_gl * phi_l + p.chi_gs * phi_s)
+            + p.chi_gsl * phi_s * phi_l * (1.0 - 2.0 * phi_g))
+    Pi_l = (np.log(phi_l) + phi_s + phi_g * (p.chi_gl * (1.0 - phi_l) - p.chi_gs * phi_s)
+            + p.chi_gsl * phi_g * phi_s * (1.0 - 2.0 * phi_l))
+    return Pi_g, Pi_l
+
+
+def interaction_potential_derivatives(phi_g, phi, p):
+    """Partial derivatives of (2.40) with respect to (phi_g, phi):
+    ``((dPi_g/dphi_g, dPi_g/dphi), (dPi_l/dphi_g, dPi_l/dphi))``."""
+    phi_l = phi - phi_g
+    phi_s = 1.0 - phi
+    gg = (1.0 / phi_g - (p.chi_gl * phi_l + p.chi_gs * phi_s) - (1.0 - phi_g) * p.chi_gl
+          - p.chi_gsl * phi_s * (1.0 - 2.0 * phi_g + 2.0 * phi_l))
+    gf = -1.0 + (1.0 - phi_g) * (p.chi_gl - p.chi_gs) + p.chi_gsl * (1.0 - 2.0 * phi_g) * (phi_s - phi_l)
+    lg = (-1.0 / phi_l + p.chi_gl * (1.0 - phi_l) - p.chi_gs * phi_s + phi_g * p.chi_gl
+          + p.chi_gsl * phi_s * (1.0 - 2.0 * phi_l + 2.0 * phi_g))
+    lf = (1.0 / phi_l - 1.0 + phi_g * (p.chi_gs - p.chi_gl)
+          - p.chi_gsl * phi_g * (1.0 - 2.0 * phi_l + 2.0 * phi_s))
+    return (gg, gf), (lg, lf)
+
+
+# ---------------------------------------------------------------------------
+# Limits of §2.2
+# ---------------------------------------------------------------------------
+
+
+def gas_liquid_potential(phi_g, p):
+    """Homogeneous part of mu_g in (2.47), log phi_g + chi_gl (1-phi_g)^2, and its
+    derivative: Pi_g of (2.40a) with no solid (phi = 1)."""
+    Pi_g, _ = interaction_potentials(phi_g, 1.0, p)
+    (gg, _), _ = interaction_potential_derivatives(phi_g, 1.0, p)
+    return Pi_g, gg
+
+
+def liquid_solid_potential(phi, p):
+    """Homogeneous part of Psi in (2.49), log phi + 1 - phi, and its derivative:
+    Pi_l of (2.40b) with no gas."""
+    no_gas = np.zeros_like(np.asarray(phi, dtype=float))
+    with np.errstate(divide="ignore"):  # the gas potential is singular without gas
+        _, Pi_l = interaction_potentials(no_gas, phi, p)
+        _, (_, lf) = interaction_potential_derivatives(no_gas, phi, p)
+    return Pi_l, lf
+
+
+def rigid_mixing_energy(S, chi_prime):
+    """Regular-solution energy S log S + (1-S) log(1-S) + chi' S (1-S), whose
+    derivative is the difference of the homogeneous parts of (2.55) and (2.56)."""
+    return _xlogx(S) + _xlogx(1.0 - S) + chi_prime * S * (1.0 - S)
+
+
+def rigid_potentials(S, chi_prime):
+    """Homogeneous parts of the gas and liquid potentials in (2.55)-(2.56) and
+    their derivatives in S: ``(mu_g, mu_l, dmu_g/dS, dmu_l/dS)``."""
+    mu_g = np.log(S) + chi_prime * (1.0 - S)
+    mu_l = np.log(1.0 - S) + chi_prime * S
+    return mu_g, mu_l, 1.0 / S - chi_prime, -1.0 / (1.0 - S) + chi_prime
+
+
+# ---------------------------------------------------------------------------
+# Two-phase equilibria
+# ---------------------------------------------------------------------------
+
+
+def common_tangent(f, df, guess):
+    """Binodal (a, b) of a one-variable energy ``f``: f'(a) = f'(b) and
+    f(b) - f(a) = f'(a)(b - a).  ``guess`` is a pair on either side of the spinodal."""
+
+    def residual(x):
+        a, b = x
+        return [df(a) - df(b), f(b) - f(a) - df(a) * (b - a)]
+
+    sol = optimize.root(residual, guess, tol=1e-14)
+    if not sol.success:
+        raise RuntimeError(f"common tangent not found from {guess}: {sol.message}")
+    a, b = sorted(sol.x)
+    return float(a), float(b)
+
+
+def gas_liquid_binodal(p):
+    """Coexisting gas fractions of the gas-liquid mixing energy (2.20) with phi = 1."""
+    f = lambda x: float(mixing_energy(x, 1.0, p))
+    df = lambda x: float(np.log(x) - np.log(1.0 - x) + p.chi_gl * (1.0 - 2.0 * x))
+    return common_tangent(f, df, (1e-3, 1.0 - 1e-3) if p.chi_gl > 4 else (0.05, 0.95))
+
+
+def rigid_binodal(chi_prime):
+    f = lambda x: float(rigid_mixing_energy(x, chi_prime))
+    df = lambda x: float(np.log(x) - np.log(1.0 - x) + chi_prime * (1.0 - 2.0 * x))
+    return common_tangent(f, df, (1e-3, 1.0 - 1e-3))

@@ -1,0 +1,79 @@
+"""Results on disk: ``result.npz`` (arrays) + ``result.json`` (everything that made them).
+
+``result.npz`` holds ``x`` (cell centres), ``t`` (snapshot times) and one array
+per field of shape ``(len(t), N)``; ``result.json`` holds the parameters, the
+scene and its options, resolution, package version, wall time, step statistics
+and the run status (``complete``, ``steady`` or ``failed`` with the message).
+A figure is re-plotted from these two files alone.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict
+
+import numpy as np
+
+from . import __version__
+
+
+@dataclass
+class Result:
+    x: np.ndarray
+    t: np.ndarray
+    fields: Dict[str, np.ndarray]
+    meta: Dict[str, Any] = field(default_factory=dict)
+
+    def __getitem__(self, name):
+        return self.fields[name]
+
+    @property
+    def final(self):
+        return {k: v[-1] for k, v in self.fields.items()}
+
+    def save(self, out, fmt="npz"):
+        os.makedirs(out, exist_ok=True)
+        np.savez(os.path.join(out, "result.npz"), x=self.x, t=self.t, **self.fields)
+        meta = dict(self.meta, version=__version__, fields=sorted(self.fields))
+        with open(os.path.join(out, "result.json"), "w") as fh:
+            json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
+        if fmt == "xdmf":
+            write_xdmf(self, os.path.join(out, "result.xdmf"))
+        return out
+
+    @classmethod
+    def load(cls, out):
+        with np.load(os.path.join(out, "result.npz")) as data:
+            arrays = {k: data[k] for k in data.files}
+        with open(os.path.join(out, "result.json")) as fh:
+            meta = json.load(fh)
+        x, t = arrays.pop("x"), arrays.pop("t")
+        return cls(x=x, t=t, fields=arrays, meta=meta)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def write_xdmf(result, path):
+    """A 1D time series ParaView opens: line cells between the cell faces."""
+    import meshio
+
+    x = np.asarray(result.x)
+    dx = np.diff(x)
+    faces = np.concatenate([[x[0] - dx[0] / 2], (x[:-1] + x[1:]) / 2, [x[-1] + dx[-1] / 2]])
+    points = np.column_stack([faces, np.zeros_like(faces), np.zeros_like(faces)])
+    cells = [("line", np.column_stack([np.arange(len(x)), np.arange(1, len(x) + 1)]))]
+    with meshio.xdmf.TimeSeriesWriter(path) as writer:
+        writer.write_points_cells(points, cells)
+        for i, t in enumerate(result.t):
+            writer.write_data(float(t), cell_data={k: [np.asarray(v[i])] for k, v in result.fields.items()})

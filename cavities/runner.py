@@ -1,0 +1,71 @@
+"""Run a scene: build its model, step it with trackers, and keep the results.
+
+Everything is validated (:func:`cavities.scenes.setup`) before the mesh is
+made.  If the stepper gives up, the snapshots computed so far and the last
+accepted state are written to ``out`` with status ``failed`` before the error
+is raised again, so nothing is lost.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from . import scenes as scenes_mod
+from .results import Result
+from .stepper import Checkpoint, Progress, RunFailed, Snapshots, Stepper, SteadyState
+
+
+def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
+        out=None, fmt="npz", progress=True, checkpoint=None, resume=False, solver=None):
+    """Run a scene and return its :class:`~cavities.results.Result` (saved to ``out`` if given).
+
+    ``checkpoint``: path of an ``.npz`` checkpoint written during the run;
+    ``resume=True`` continues from it when it exists."""
+    scene, params, options, cells, t_end, times = scenes_mod.setup(
+        scene_name, preset, set_values, cells, t_end, times)
+    wall0 = time.perf_counter()
+    domain = scene.domain(cells, options)
+    model = scene.build(scene, domain, params, options)
+    stepper = Stepper(model, scene.stepper_options(options), solver=solver)
+    snaps = Snapshots(times)
+    trackers = [snaps]
+    steady = SteadyState(scene.steady_rate) if scene.steady else None
+    if steady:
+        trackers.append(steady)
+    if progress:
+        trackers.append(Progress(t_end, label=f"{scene.name}: "))
+    if checkpoint:
+        if resume and os.path.exists(checkpoint):
+            Checkpoint.load(checkpoint, stepper)
+            snaps.times = [t for t in snaps.times if t > stepper.t]
+        trackers.append(Checkpoint(checkpoint))
+
+    meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
+            "parameters": model.params.as_dict(), "options": options, "cells": cells,
+            "t_end": t_end, "times": list(times), "domain": domain.describe()}
+    status, message = "complete", ""
+    try:
+        stepper.run(t_end, trackers)
+        if steady and steady.reached is not None:
+            status = "steady"
+            if not snaps.t or snaps.t[-1] < stepper.t:
+                snaps.record(stepper)
+    except RunFailed as err:
+        status, message = "failed", str(err)
+        snaps.record(stepper)  # the last accepted state
+    meta.update(status=status, message=message, t_reached=stepper.t,
+                steady_time=steady.reached if steady else None,
+                wall_time=time.perf_counter() - wall0,
+                stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
+                       "rejected": stepper.stats.rejected},
+                totals=snaps.totals)
+    result = Result(x=domain.x, t=np.array(snaps.t),
+                    fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta)
+    if out:
+        result.save(out, fmt=fmt)
+    if status == "failed":
+        where = f"; results up to t = {stepper.t:.6g} saved in {out}" if out else ""
+        raise RunFailed(message + where, stepper.t)
+    return result

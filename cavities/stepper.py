@@ -1,0 +1,345 @@
+"""Time stepping: Newton sweeps, adaptive steps, retries, and trackers.
+
+One step: remember the state, sweep the coupled equations until the Newton
+update of the evolved fields falls below ``tol`` (max norm), reject the step
+(halve dt and retry) when the sweeps do not converge, the state leaves (0, 1)
+or turns non-finite, or the step changes a field by more than ``max_change``.
+After an accepted step dt grows when few sweeps were needed and shrinks when
+many were.  ``max_failures`` rejections in a row stop the run with
+:class:`RunFailed`; the caller (``cavities.runner``) saves what was computed.
+
+Trackers (small objects with one job, in the manner of py-pde) see the run
+after every accepted step: snapshots at requested times, progress, steady-state
+detection, checkpoints.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+import fipy as fp
+
+from .models import InadmissibleState
+from .parameters import POSITIVE, Range, check
+
+
+class RunFailed(RuntimeError):
+    """Repeated step failure; ``t`` is the time reached."""
+
+    def __init__(self, message, t):
+        super().__init__(message)
+        self.t = t
+
+
+@dataclass(frozen=True)
+class StepperOptions:
+    """Step control.  ``tol`` is the sweep tolerance (max-norm of the Newton update)."""
+
+    dt0: float = 1e-6
+    dt_min: float = 1e-14
+    dt_max: float = 1.0
+    tol: float = 1e-6
+    max_sweeps: int = 8
+    easy_sweeps: int = 4
+    hard_sweeps: int = 6
+    grow: float = 1.5
+    shrink: float = 0.5
+    max_change: float = 0.5
+    max_failures: int = 12
+    predictor: bool = True
+
+    def __post_init__(self):
+        check("dt0", self.dt0, POSITIVE)
+        check("dt_min", self.dt_min, POSITIVE)
+        check("dt_max", self.dt_max, Range(self.dt_min, math.inf))
+        check("tol", self.tol, Range(1e-15, 1e-1))
+        check("max_sweeps", self.max_sweeps, Range(1, 100, integer=True))
+        check("grow", self.grow, Range(1.0, 10.0))
+        check("shrink", self.shrink, Range(0.01, 0.99))
+        check("max_change", self.max_change, Range(1e-6, 1.0))
+        check("max_failures", self.max_failures, Range(1, 1000, integer=True))
+
+    def replace(self, **kw):
+        d = asdict(self)
+        d.update(kw)
+        return StepperOptions(**d)
+
+
+def default_solver():
+    """Direct LU (FIPY_NOTES: fastest in 1D).  The tolerance is absolute and tiny:
+    FiPy's default RHS-relative tolerance can skip the solve and stall sweeps."""
+    return fp.LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
+
+
+@dataclass
+class StepInfo:
+    t: float
+    dt: float
+    sweeps: int
+    change: float
+    residual: float
+
+
+@dataclass
+class Stats:
+    steps: int = 0
+    sweeps: int = 0
+    rejected: int = 0
+    reasons: Dict[str, int] = field(default_factory=dict)
+    wall: float = 0.0
+    sweep_history: List[int] = field(default_factory=list)
+
+
+class Stepper:
+    def __init__(self, model, options: StepperOptions = StepperOptions(), solver=None):
+        self.model, self.options = model, options
+        self.solver = solver or default_solver()
+        self.stats = Stats()
+        self.t = 0.0
+        self.dt = options.dt0
+        self._previous = None  # (state, dt) of the last accepted step, for the predictor
+
+    def _predict(self, dt):
+        """Linear extrapolation of the last step as the first Newton iterate."""
+        m = self.model
+        state0, dt_prev = self._previous
+        now = m.get_state()
+        guess = {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
+        for name in m.fractions:
+            if guess[name].min() <= 0.0 or guess[name].max() >= 1.0:
+                return
+        m.set_state(guess, old=False)
+
+    def _attempt(self, dt):
+        """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence."""
+        m, o = self.model, self.options
+        m.update_old()
+        start = m.evolved_values()
+        if o.predictor and self._previous is not None:
+            self._predict(dt)
+        prev = start
+        residual = math.nan
+        last_change = math.inf
+        for sweep in range(1, o.max_sweeps + 1):
+            residual = float(m.sweep(dt, self.solver))
+            m.check_admissible()
+            new = m.evolved_values()
+            change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
+            prev = new
+            self.stats.sweeps += 1
+            # converged when this update, or the next one predicted from the
+            # observed contraction (change/last_change), is below tol
+            if change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol):
+                step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in new)
+                if step_change > o.max_change:
+                    raise _NoConvergence(f"change per step {step_change:.3g} > max_change")
+                return StepInfo(self.t + dt, dt, sweep, step_change, residual)
+            last_change = change
+        raise _NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g})")
+
+    def step(self, dt_limit=math.inf):
+        """Advance by one accepted step (at most ``dt_limit``)."""
+        o, m = self.options, self.model
+        saved = m.get_state()
+        failures = 0
+        while True:
+            dt = min(self.dt, dt_limit, o.dt_max)
+            try:
+                info = self._attempt(dt)
+            except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
+                m.set_state(saved)
+                self.stats.rejected += 1
+                reason = str(err).split(":")[0][:40]
+                self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
+                failures += 1
+                self.dt = dt * o.shrink
+                if failures >= o.max_failures or self.dt < o.dt_min:
+                    raise RunFailed(
+                        f"step from t = {self.t:.6g} failed {failures} times, last with dt = "
+                        f"{dt:.3g}: {err}", self.t) from err
+                continue
+            self._previous = (saved, dt)
+            self.t = info.t
+            self.stats.steps += 1
+            self.stats.sweep_history.append(info.sweeps)
+            if dt >= self.dt * (1 - 1e-12):  # a full step: adapt
+                if info.sweeps <= o.easy_sweeps and info.change < 0.5 * o.max_change:
+                    self.dt = dt * o.grow
+                elif info.sweeps >= o.hard_sweeps:
+                    self.dt = dt * 0.7
+            return info
+
+    def run(self, t_end, trackers: Sequence["Tracker"] = ()):
+        """Step to ``t_end`` (or until a tracker stops the run)."""
+        check("t_end", t_end, Range(self.t, math.inf))
+        wall0 = time.perf_counter()
+        for tr in trackers:
+            tr.start(self)
+        stop = False
+        try:
+            while self.t < t_end * (1 - 1e-12) and not stop:
+                limit = t_end - self.t
+                for tr in trackers:
+                    limit = min(limit, tr.next_time(self) - self.t)
+                info = self.step(dt_limit=max(limit, self.options.dt_min))
+                for tr in trackers:
+                    stop = tr.after_step(self, info) or stop
+        finally:
+            self.stats.wall += time.perf_counter() - wall0
+            for tr in trackers:
+                tr.finish(self)
+        return self
+
+
+class _NoConvergence(RuntimeError):
+    pass
+
+
+# ---------------------------------------------------------------------------
+# Trackers
+# ---------------------------------------------------------------------------
+
+
+class Tracker:
+    def start(self, stepper):
+        pass
+
+    def next_time(self, stepper):
+        """The next time the run must land on exactly (inf if none)."""
+        return math.inf
+
+    def after_step(self, stepper, info) -> bool:
+        """Return True to stop the run."""
+        return False
+
+    def finish(self, stepper):
+        pass
+
+
+class Snapshots(Tracker):
+    """Record the model's output fields at the requested times (t = start included)."""
+
+    def __init__(self, times):
+        self.times = sorted(float(t) for t in times)
+        self.t: List[float] = []
+        self.fields: Dict[str, List[np.ndarray]] = {}
+        self.totals: List[Dict[str, float]] = []
+
+    def record(self, stepper):
+        self.t.append(stepper.t)
+        for k, v in stepper.model.fields().items():
+            self.fields.setdefault(k, []).append(np.array(v))
+        self.totals.append(stepper.model.totals())
+
+    def _due(self, stepper):
+        """Requested times not yet recorded that the run has reached."""
+        return [t for t in self.times[len(self.t):] if t <= stepper.t * (1 + 1e-12) + 1e-300]
+
+    def start(self, stepper):
+        if self._due(stepper):
+            self.record(stepper)
+
+    def next_time(self, stepper):
+        rest = self.times[len(self.t):]
+        return rest[0] if rest else math.inf
+
+    def after_step(self, stepper, info):
+        if self._due(stepper):
+            self.record(stepper)
+        return False
+
+
+class Progress(Tracker):
+    """A progress line on stderr every ``interval`` seconds of wall time."""
+
+    def __init__(self, t_end, interval=2.0, stream=None, label=""):
+        self.t_end, self.interval, self.label = t_end, interval, label
+        self.stream = stream or sys.stderr
+        self._tty = getattr(self.stream, "isatty", lambda: False)()
+        if not self._tty:
+            self.interval = max(interval, 15.0)
+        self._last = 0.0
+        self._t0 = 0.0
+
+    def start(self, stepper):
+        self._t0 = self._last = time.perf_counter()
+
+    def _line(self, stepper, end="\r"):
+        frac = min(1.0, stepper.t / self.t_end) if self.t_end > 0 else 1.0
+        bar = "#" * int(30 * frac)
+        s = stepper.stats
+        self.stream.write(f"{self.label}[{bar:<30}] t={stepper.t:.4g}/{self.t_end:.4g} "
+                          f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} "
+                          f"rejected={s.rejected} {time.perf_counter() - self._t0:.1f}s{end}")
+        self.stream.flush()
+
+    def after_step(self, stepper, info):
+        now = time.perf_counter()
+        if now - self._last >= self.interval:
+            self._last = now
+            self._line(stepper, end="\r" if self._tty else "\n")
+        return False
+
+    def finish(self, stepper):
+        self._line(stepper, end="\n")
+
+
+class SteadyState(Tracker):
+    """Stop when max |d(evolved)/dt| < ``rate_tol`` over ``patience`` successive steps."""
+
+    def __init__(self, rate_tol=1e-6, patience=5):
+        check("rate_tol", rate_tol, POSITIVE)
+        self.rate_tol, self.patience = rate_tol, patience
+        self.count = 0
+        self.reached: Optional[float] = None
+        self._prev = None
+
+    def start(self, stepper):
+        self._prev = stepper.model.evolved_values()
+
+    def after_step(self, stepper, info):
+        new = stepper.model.evolved_values()
+        rate = max(float(np.max(np.abs(new[k] - self._prev[k]))) for k in new) / info.dt
+        self._prev = new
+        self.count = self.count + 1 if rate < self.rate_tol else 0
+        self.last_rate = rate
+        if self.count >= self.patience:
+            self.reached = stepper.t
+            return True
+        return False
+
+
+class Checkpoint(Tracker):
+    """Save the model state, t, dt and statistics to ``path`` every ``every`` seconds."""
+
+    def __init__(self, path, every=30.0):
+        self.path, self.every = path, every
+        self._last = 0.0
+
+    def start(self, stepper):
+        self._last = time.perf_counter()
+
+    def save(self, stepper):
+        state = {f"state_{k}": v for k, v in stepper.model.get_state().items()}
+        np.savez(self.path, t=stepper.t, dt=stepper.dt, **state)
+
+    def after_step(self, stepper, info):
+        if time.perf_counter() - self._last >= self.every:
+            self._last = time.perf_counter()
+            self.save(stepper)
+        return False
+
+    def finish(self, stepper):
+        self.save(stepper)
+
+    @staticmethod
+    def load(path, stepper):
+        data = np.load(path)
+        state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
+        stepper.model.set_state(state)
+        stepper.t = float(data["t"])
+        stepper.dt = float(data["dt"])
