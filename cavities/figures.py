@@ -129,7 +129,7 @@ def _plot_2_4(results, png):
 
 # -- Fig 2.5 --------------------------------------------------------------------
 FIG2_5_GAMMAS = (1e-6, 1e-5, 1e-4, 1e-3)
-FIG2_5_QUICK_GAMMAS = (1e-3, 1e-4)
+FIG2_5_QUICK_GAMMAS = (1e-3, 3e-4)
 
 
 def fig2_5_case(Gamma2, quick=False):

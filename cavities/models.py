@@ -57,9 +57,11 @@ class Model:
     def coefficient(self, value=0.0):
         return CellCoefficient(mesh=self.mesh, value=value)
 
-    def capillary(self, phi, Gamma):
-        """-Gamma[(1-phi) lap phi + |grad phi|^2/2], Newton-linearised (CapillaryPotential)."""
-        cap = CapillaryPotential(phi, Gamma, newton=self.options.get("newton_capillary", True))
+    def capillary(self, phi, Gamma, source=None):
+        """-Gamma[(1-phi) lap phi + |grad phi|^2/2], Newton-linearised (CapillaryPotential);
+        ``source``: the coefficient of the equation's NewtonSourceTerm in phi, shared."""
+        cap = CapillaryPotential(phi, Gamma, newton=self.options.get("newton_capillary", True),
+                                 source=source)
         self._fluxes.append(cap)
         return cap.term
 
@@ -72,8 +74,13 @@ class Model:
 
     # -- stepping -----------------------------------------------------------
     def update_coefficients(self):
-        for flux in self._fluxes:
+        """Refresh every coefficient from the current iterate (before each sweep)."""
+        self._update_homogeneous()
+        for flux in self._fluxes:  # after: capillary terms add to the Newton sources
             flux.update()
+
+    def _update_homogeneous(self):
+        pass
 
     def update_old(self):
         for var in self.variables.values():
@@ -149,7 +156,7 @@ class GasLiquidModel(Model):
         Mr = p.Mr
         evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
             phi, mu, lambda f: (f, np.ones_like(f)), scale=Mr)
-        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma))
+        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma, source=self.h_phi))
         self.equation = evolution & potential
         self.phi_g, self.mu_g = phi, mu
         self._init_mu()
@@ -159,8 +166,7 @@ class GasLiquidModel(Model):
         h, _ = physics.gas_liquid_potential(np.asarray(self.phi_g.value), self.params)
         self.mu_g.setValue(h)
 
-    def update_coefficients(self):
-        super().update_coefficients()
+    def _update_homogeneous(self):
         p, phi = self.params, np.asarray(self.phi_g.value)
         h, dh = physics.gas_liquid_potential(phi, p)
         self.h_phi.setValue(dh)
@@ -213,7 +219,7 @@ class LiquidSolidModel(Model):
                                            advection=domain.flow_velocity(Q0).value)
                      + self.coefficient(inflow))
         potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
-                                 self.capillary(phi, p.Gamma2))
+                                 self.capillary(phi, p.Gamma2, source=self.h_phi))
         damage = (NewtonSourceTerm(coeff=self.dmg_diag, var=d)
                   - fp.DiffusionTerm(coeff=self.dmg_face, var=d)
                   - NewtonSourceTerm(coeff=self.dmg_phi, var=phi) == self.dmg_const)
@@ -229,8 +235,7 @@ class LiquidSolidModel(Model):
         Pi, dPi = physics.liquid_solid_potential(phi, p)
         return s + self.mixing * Pi, ds_dphi + self.mixing * dPi, ds_dd
 
-    def update_coefficients(self):
-        super().update_coefficients()
+    def _update_homogeneous(self):
         p = self.params
         phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
         h, h_phi, h_d = self._homogeneous()
@@ -295,8 +300,7 @@ class RigidModel(Model):
         mu_g, mu_l, dmu_g, dmu_l = physics.rigid_potentials(S, self.chi_prime)
         return Mr * mu_g - mu_l, Mr * dmu_g - dmu_l
 
-    def update_coefficients(self):
-        super().update_coefficients()
+    def _update_homogeneous(self):
         h, dh = self._homogeneous()
         self.h_S.setValue(dh)
         self.h_const.setValue(h - dh * np.asarray(self.S.value))

@@ -73,7 +73,14 @@ def write_xdmf(result, path):
     faces = np.concatenate([[x[0] - dx[0] / 2], (x[:-1] + x[1:]) / 2, [x[-1] + dx[-1] / 2]])
     points = np.column_stack([faces, np.zeros_like(faces), np.zeros_like(faces)])
     cells = [("line", np.column_stack([np.arange(len(x)), np.arange(1, len(x) + 1)]))]
-    with meshio.xdmf.TimeSeriesWriter(path) as writer:
-        writer.write_points_cells(points, cells)
-        for i, t in enumerate(result.t):
-            writer.write_data(float(t), cell_data={k: [np.asarray(v[i])] for k, v in result.fields.items()})
+    # meshio writes the heavy-data .h5 into the working directory and references it by
+    # its bare name, so write from the output folder to keep the pair together
+    here = os.getcwd()
+    os.chdir(os.path.dirname(os.path.abspath(path)))
+    try:
+        with meshio.xdmf.TimeSeriesWriter(os.path.basename(path)) as writer:
+            writer.write_points_cells(points, cells)
+            for i, t in enumerate(result.t):
+                writer.write_data(float(t), cell_data={k: [np.asarray(v[i])] for k, v in result.fields.items()})
+    finally:
+        os.chdir(here)

@@ -40,7 +40,7 @@ class StepperOptions:
     """Step control.  ``tol`` is the sweep tolerance (max-norm of the Newton update)."""
 
     dt0: float = 1e-6
-    dt_min: float = 1e-14
+    dt_min: float = 1e-13
     dt_max: float = 1.0
     tol: float = 1e-6
     max_sweeps: int = 8
@@ -150,6 +150,8 @@ class Stepper:
             dt = min(self.dt, dt_limit, o.dt_max)
             try:
                 info = self._attempt(dt)
+                if dt < o.dt_min:
+                    raise _NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
             except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
                 m.set_state(saved)
                 self.stats.rejected += 1
@@ -325,6 +327,9 @@ class Checkpoint(Tracker):
 
     def save(self, stepper):
         state = {f"state_{k}": v for k, v in stepper.model.get_state().items()}
+        if stepper._previous is not None:  # the predictor's last step, so a resume is exact
+            prev, prev_dt = stepper._previous
+            state.update({f"prev_{k}": v for k, v in prev.items()}, prev_dt=prev_dt)
         np.savez(self.path, t=stepper.t, dt=stepper.dt, **state)
 
     def after_step(self, stepper, info):
@@ -343,3 +348,6 @@ class Checkpoint(Tracker):
         stepper.model.set_state(state)
         stepper.t = float(data["t"])
         stepper.dt = float(data["dt"])
+        if "prev_dt" in data.files:
+            prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
+            stepper._previous = (prev, float(data["prev_dt"]))

@@ -78,41 +78,54 @@ class CapillaryPotential:
     """``-Gamma [(1 - phi) lap phi + (1/2)|grad phi|^2]``, Newton-linearised in phi.
 
     The gradient part of mu_g in (2.47) and of Psi in (2.49) (each is Psi_alpha
-    plus the Korteweg stress K_xx of (2.45) for two phases).  Discretely it is
-    T(phi) = div((1-phi)_f grad phi) + (3/2)|grad phi|^2 (same operator);
-    the linearisation about phi* is
+    plus the Korteweg stress K_xx of (2.45) for two phases).  Written as
+    T(phi) = div((1-phi) grad phi) + (3/2)|grad phi|^2 and discretised with
 
-        div((1-phi*)_f grad d) + 2 div(d grad phi*) - 3 d lap phi*,   d = phi - phi*,
+        |grad phi|^2 ~ G(phi) = div_h(phi_f grad_f phi) - phi lap_h phi
+                              = sum_f (A_f d_f / 2V) (grad_f phi . n_f)^2,
 
-    (the last two terms rewrite 3 grad phi* . grad d, exact up to the
-    discretisation), plus the explicit remainder R = T(phi*) - L(phi*), so that a
-    converged sweep solves T exactly.  Lagging the coefficients instead stalls
-    the sweeps at updates ~1e-5 once interfaces form.
+    a face average of squared face gradients, whose Jacobian FiPy terms express
+    exactly: 2 [div(d grad_f phi*) - d lap_h phi*] (central convection + source).
+    So the linearisation about phi*,
+
+        div((1-phi*)_f grad d) + 2 div(d grad_f phi*) - 3 d lap_h phi*,   d = phi - phi*,
+
+    is the exact Jacobian of the discrete operator and the sweeps converge
+    quadratically; the explicit remainder R = T(phi*) - L(phi*) makes a converged
+    sweep solve T exactly.  (Lagging the coefficients instead stalls the sweeps
+    at updates ~1e-5 once interfaces form.)
     """
 
-    def __init__(self, phi, Gamma, newton=True):
+    def __init__(self, phi, Gamma, newton=True, source=None):
+        """``source``: an existing cell coefficient of a NewtonSourceTerm in phi in
+        the same equation, to which the Newton source of this term is added
+        (one matrix term fewer per sweep); by default this term makes its own."""
         mesh = phi.mesh
         self.phi, self.Gamma, self.newton = phi, float(Gamma), newton
         self.coeff = face_variable(mesh)
         self.velocity = face_variable(mesh, rank=1)
-        self.source = CellCoefficient(mesh=mesh)
+        self._own_source = source is None
+        self.source = CellCoefficient(mesh=mesh) if source is None else source
         self.remainder = CellCoefficient(mesh=mesh)
-        self._grad2 = phi.grad.mag ** 2
         self._lap = phi.faceGrad.divergence
         self._div_phi_grad = (phi.arithmeticFaceValue * phi.faceGrad).divergence
         self.term = -fp.DiffusionTerm(coeff=self.coeff, var=phi) - self.remainder
         if newton:
-            self.term = (self.term - fp.CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi)
-                         - NewtonSourceTerm(coeff=self.source, var=phi))
+            self.term = self.term - fp.CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi)
+            if self._own_source:
+                self.term = self.term - NewtonSourceTerm(coeff=self.source, var=phi)
 
     def update(self):
         G, phi = self.Gamma, np.asarray(self.phi.value)
         self.coeff.setValue(G * (1.0 - np.asarray(self.phi.arithmeticFaceValue)))
-        grad2 = np.asarray(self._grad2)
-        if not self.newton:
-            self.remainder.setValue(1.5 * G * grad2)
+        lap, div_phi_grad = np.asarray(self._lap), np.asarray(self._div_phi_grad)
+        if not self.newton:  # Picard: lagged coefficient and lagged |grad phi|^2
+            self.remainder.setValue(1.5 * G * (div_phi_grad - phi * lap))
             return
-        lap = np.asarray(self._lap)
         self.velocity.setValue(2.0 * G * np.asarray(self.phi.faceGrad))
-        self.source.setValue(-3.0 * G * lap)
-        self.remainder.setValue(G * (1.5 * grad2 - 2.0 * np.asarray(self._div_phi_grad) + 3.0 * phi * lap))
+        if self._own_source:
+            self.source.setValue(-3.0 * G * lap)
+        else:  # the owner has set its own part of the coefficient this sweep
+            self.source.setValue(np.asarray(self.source.value) + 3.0 * G * lap)
+        # R = (3/2) G(phi*) - 2 div(phi* grad phi*) + 3 phi* lap phi*
+        self.remainder.setValue(G * (-0.5 * div_phi_grad + 1.5 * phi * lap))

@@ -1,0 +1,141 @@
+"""Runs, files, failure handling, checkpoints and the command line."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cavities import cli, runner, scenes
+from cavities.results import Result
+from cavities.stepper import Checkpoint, RunFailed, Snapshots, Stepper
+
+
+def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
+    r = runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
+                   out=str(tmp_path), fmt="xdmf", progress=False)
+    with np.load(tmp_path / "result.npz") as data:
+        assert set(data.files) == {"x", "t", "S_g"}
+        assert data["S_g"].shape == (3, 40)
+        np.testing.assert_allclose(data["t"], [0.0, 0.01, 0.02], rtol=0, atol=1e-15)  # landed exactly
+    meta = json.loads((tmp_path / "result.json").read_text())
+    assert meta["scene"] == "rigid-imbibition" and meta["parameters"]["Q0"] == 0.5
+    assert meta["options"]["chi_prime"] == 5.0 and "wall_time" in meta and "version" in meta
+    import meshio
+    monkeypatch.chdir(tmp_path)  # meshio resolves the .h5 beside the .xdmf from the cwd
+    with meshio.xdmf.TimeSeriesReader("result.xdmf") as reader:
+        points, cells = reader.read_points_cells()
+        assert len(points) == 41 and reader.num_steps == 3
+        t, _, cell_data = reader.read_data(2)
+        np.testing.assert_allclose(cell_data["S_g"][0], r["S_g"][2])
+
+
+def test_liquid_solid_result_has_stress_and_damage(tmp_path):
+    r = runner.run("liquid-solid", cells=24, t_end=0.01, out=str(tmp_path), progress=False)
+    assert set(r.fields) == {"phi", "d", "sigma"}
+
+
+def test_failed_run_stops_with_message_and_keeps_results(tmp_path):
+    """A through-flow that crushes the packing to zero porosity has no solution: the run
+    cuts its step, then stops clearly and saves what it computed."""
+    with pytest.raises(RunFailed, match=r"failed .* times.*phi left \(0, 1\).*saved in"):
+        runner.run("liquid-solid", cells=32, t_end=5.0, set_values={"Q0": 30.0},
+                   out=str(tmp_path), progress=False)
+    saved = Result.load(str(tmp_path))
+    assert saved.meta["status"] == "failed" and saved.meta["t_reached"] > 0
+    assert np.all(np.isfinite(saved["phi"])) and saved["phi"].min() > 0
+
+
+@pytest.mark.parametrize("set_values", [
+    {"phi_g0": 0.02, "amplitude": 0.01},   # near phi_g = 0 (the logarithm)
+    {"phi_g0": 0.98, "amplitude": 0.01},   # near phi_g = 1
+    {"Mr": 1.0}, {"Mr": 100.0},
+])
+def test_extremes_complete_or_fail_clearly_never_nan(set_values, tmp_path):
+    try:
+        r = runner.run("gas-liquid", cells=100, t_end=2e-4, set_values=set_values,
+                       out=str(tmp_path), progress=False)
+    except RunFailed as err:
+        assert "failed" in str(err)
+        r = Result.load(str(tmp_path))
+    f = r["phi_g"]
+    assert np.all(np.isfinite(f)) and f.min() > 0 and f.max() < 1
+
+
+def test_tiny_theta_through_flow_runs():
+    r = runner.run("liquid-solid", cells=60, t_end=0.2, set_values={"Theta": 1e-6, "Gamma2": 1e-3},
+                   progress=False)
+    assert np.all(np.isfinite(r["phi"])) and r.meta["status"] in ("complete", "steady")
+
+
+def test_checkpoint_resume_continues_the_same_trajectory(tmp_path):
+    ck = str(tmp_path / "ck.npz")
+    sc, p, o, cells, _, _ = scenes.setup("rigid-imbibition", cells=40)
+    straight = sc.build(sc, sc.domain(cells, o), p, o)
+    st0 = Stepper(straight, sc.stepper_options(o))
+    st0.run(0.01)
+    st0.run(0.02)
+    first = sc.build(sc, sc.domain(cells, o), p, o)
+    st = Stepper(first, sc.stepper_options(o))
+    st.run(0.01, [Checkpoint(ck)])
+    again = sc.build(sc, sc.domain(cells, o), p, o)
+    st2 = Stepper(again, sc.stepper_options(o))
+    Checkpoint.load(ck, st2)
+    assert st2.t == pytest.approx(0.01)
+    st2.run(0.02)
+    np.testing.assert_allclose(again.S.value, straight.S.value, rtol=0, atol=1e-12)
+
+
+def test_changed_coefficient_changes_the_matrix():
+    """FiPy 4.0.3 has a known stale-stencil problem for convection terms: check that our
+    per-sweep coefficient updates reach the assembled matrix."""
+    sc, p, o, cells, _, _ = scenes.setup("rigid-imbibition", cells=16)
+    m = sc.build(sc, sc.domain(cells, o), p, o)
+    m.update_old()
+    m.update_coefficients()
+    before = m.equation._prepareLinearSystem(var=None, solver=None, boundaryConditions=(), dt=1e-3)
+    from cavities.stepper import default_solver
+    s1 = default_solver()
+    m.equation._prepareLinearSystem(var=None, solver=s1, boundaryConditions=(), dt=1e-3)
+    A1 = s1.matrix.matrix.toarray().copy()
+    m.S.setValue(np.linspace(0.2, 0.8, cells))
+    m.mu.setValue(np.linspace(0.0, 3.0, cells))
+    m.update_coefficients()
+    s2 = default_solver()
+    m.equation._prepareLinearSystem(var=None, solver=s2, boundaryConditions=(), dt=1e-3)
+    A2 = s2.matrix.matrix.toarray()
+    conv_block = slice(0, cells)
+    assert np.abs(A2[conv_block, conv_block] - A1[conv_block, conv_block]).max() > 1e-3
+
+
+def _cli(*args):
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(__file__), ".."))
+    return subprocess.run([sys.executable, "-m", "cavities", *args], capture_output=True, text=True,
+                          env=env, timeout=300)
+
+
+def test_cli_list_and_named_errors(tmp_path):
+    out = _cli("list")
+    assert out.returncode == 0 and "gas-liquid" in out.stdout and "fig2_5" in out.stdout
+    bad = _cli("run", "gas-liquid", "--set", "phi0=1.5", "--out", str(tmp_path))
+    assert bad.returncode == 2 and "phi0 = 1.5 is outside the allowed range (0, 1)" in bad.stderr
+    bad = _cli("run", "nowhere")
+    assert bad.returncode == 2 and "unknown scene 'nowhere'" in bad.stderr
+
+
+def test_cli_run(tmp_path):
+    out = _cli("run", "rigid-imbibition", "--cells", "32", "--t-end", "0.01", "--times", "0,0.005,0.01",
+               "--set", "chi_prime=4", "--out", str(tmp_path), "--quiet")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["status"] == "complete"
+    meta = json.loads((tmp_path / "result.json").read_text())
+    assert meta["options"]["chi_prime"] == 4
+
+
+def test_our_flags_never_collide_with_fipy_flags():
+    ours = set()
+    for action in cli.build_parser()._subparsers._group_actions[0].choices.values():
+        for a in action._actions:
+            ours.update(s for s in a.option_strings if s.startswith("--"))
+    assert not any(f in o or o in f for f in cli.FIPY_FLAGS for o in ours)
