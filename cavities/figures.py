@@ -111,14 +111,14 @@ def _plot_2_4(results, png):
     r = results["gas-liquid"]
     p = Parameters(**r.meta["parameters"])
     lo, hi = physics.gas_liquid_binodal(p)
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(figsize=(7, 4.2))
     for t, phi, c in zip(r.t, r["phi_g"], _shades(len(r.t), "Reds")):
         ax.plot(r.x, phi, color=c, lw=1, label=f"t = {t:g}")
     for b in (lo, hi):
         ax.axhline(b, color="k", ls=":", lw=0.8)
     ax.set(xlabel="x", ylabel=r"$\phi_g$", ylim=(0, 1), xlim=(0, 1),
            title=rf"gas-liquid separation, $M_r$={p.Mr:g}, $\chi_{{gl}}$={p.chi_gl:g}, $\Gamma$={p.Gamma:g}")
-    ax.legend(fontsize=7, ncol=2, loc="upper right")
+    ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     fig.tight_layout()
     fig.savefig(png, dpi=150)
     plt.close(fig)

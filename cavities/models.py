@@ -40,6 +40,11 @@ class Model:
     evolved: tuple = ()
     #: names of the fields that must stay in the open interval (0, 1)
     fractions: tuple = ()
+    #: evolved fields whose change per step is limited (not the algebraic damage field)
+    rate_limited: tuple = None
+
+    def limited_fields(self):
+        return self.evolved if self.rate_limited is None else self.rate_limited
 
     def __init__(self, domain, params, options):
         self.domain, self.params, self.options = domain, params, dict(options)
@@ -194,6 +199,7 @@ class LiquidSolidModel(Model):
 
     evolved = ("phi", "d")
     fractions = ("phi",)
+    rate_limited = ("phi",)  # d follows phi instantly (elliptic (2.38)): any tension damages
 
     def __init__(self, domain, params, options, phi_init, d_init=None):
         super().__init__(domain, params, options)

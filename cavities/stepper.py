@@ -134,7 +134,7 @@ class Stepper:
             # converged when this update, or the next one predicted from the
             # observed contraction (change/last_change), is below tol
             if change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol):
-                step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in new)
+                step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in m.limited_fields())
                 if step_change > o.max_change:
                     raise _NoConvergence(f"change per step {step_change:.3g} > max_change")
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual)

@@ -1,0 +1,42 @@
+"""Cost of one Newton sweep (matrix assembly + LU solve) per scene and resolution.
+
+    python benchmarks/sweep_cost.py [--cells 100,500,1000,2000] [--repeat 10]
+"""
+import argparse
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cells", default="100,500,1000,2000")
+    ap.add_argument("--repeat", type=int, default=10)
+    args = ap.parse_args()
+    from cavities.cli import _import_fipy_cleanly
+    _import_fipy_cleanly()
+    from cavities import scenes
+    from cavities.stepper import default_solver
+
+    print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
+    print("|---|---|" + "---|" * len(args.cells.split(",")))
+    for name in scenes.SCENES:
+        row = []
+        for n in (int(c) for c in args.cells.split(",")):
+            sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
+            m = sc.build(sc, sc.domain(cells, o), p, o)
+            solver = default_solver()
+            m.update_old()
+            m.sweep(1e-7, solver)
+            t0 = time.perf_counter()
+            for _ in range(args.repeat):
+                m.sweep(1e-7, solver)
+            row.append(f"{1e3 * (time.perf_counter() - t0) / args.repeat:.1f}")
+        print(f"| {name} | {', '.join(m.variables)} | " + " | ".join(row) + " |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

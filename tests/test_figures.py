@@ -1,0 +1,53 @@
+"""Figure regression: each figure's data against stored reference numbers.
+
+The quick (low-resolution) versions run in the default suite; the full versions
+are marked ``slow``.  Tolerances: the runs are deterministic (seeded noise,
+direct LU), but sweeps stop at a Newton update of 1e-6 and dt adapts to the
+sweep count, so a different BLAS/SuperLU build can change the step sequence;
+we allow 1e-3 absolute on volume fractions and front positions and 3 % on
+RMS differences, well below the differences the figures show (RMS halves
+between the Gamma_2 cases; fronts move 0.1 between snapshots)."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from cavities import figures
+
+HERE = os.path.dirname(__file__)
+REPO = os.path.join(HERE, "..")
+
+
+def _check(summary, ref):
+    if "binodal" in ref:
+        np.testing.assert_allclose(summary["binodal"], ref["binodal"], atol=1e-12)
+        assert summary["final_min"] == pytest.approx(ref["final_min"], abs=1e-3)
+        assert summary["final_max"] == pytest.approx(ref["final_max"], abs=1e-3)
+    if "rms" in ref:
+        assert summary["Gamma2"] == ref["Gamma2"]
+        np.testing.assert_allclose(summary["rms"], ref["rms"], rtol=0.03)
+        assert all(np.diff(summary["rms"]) > 0)  # RMS falls as Gamma2 falls
+    if "front" in ref:
+        np.testing.assert_allclose(summary["front"], ref["front"], atol=1e-3)
+
+
+@pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])
+def test_quick_figure_matches_reference(fig_id, tmp_path):
+    png = figures.make(fig_id, str(tmp_path), quick=True, progress=False)
+    assert os.path.getsize(png) > 10_000
+    summary = json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json")))
+    ref = json.load(open(os.path.join(HERE, "reference", f"{fig_id}_quick.json")))
+    _check(summary, ref)
+    # re-plotting from the saved data alone gives the same numbers
+    figures.replot(fig_id, os.path.join(tmp_path, "quick"), quick=True)
+    again = json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json")))
+    assert again == summary
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])
+def test_full_figure_matches_published_data(fig_id, tmp_path):
+    figures.make(fig_id, str(tmp_path), quick=False, progress=False)
+    summary = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
+    _check(summary, json.load(open(os.path.join(REPO, "figures", f"{fig_id}.json"))))
