@@ -176,7 +176,7 @@ def _plot_2_5(results, png):
     ax.plot(xs, sharp.porosity(xs), color="tab:orange", ls="--", lw=1.5, label="sharp interface (App. B)")
     ax.set(xlabel="x", ylabel=r"$\phi$", xlim=(0, 1), ylim=(0.2, 1.02))
     ax.legend(fontsize=8, loc="upper right")
-    inset = ax.inset_axes([0.45, 0.12, 0.3, 0.3])
+    inset = ax.inset_axes([0.42, 0.5, 0.25, 0.3])
     inset.loglog(gammas, errs, "ko-", ms=3)
     inset.set_xlabel(r"$\Gamma_2$", fontsize=8)
     inset.set_ylabel(r"$\bar e_{rms}$", fontsize=8)
