@@ -216,3 +216,21 @@ def rigid_binodal(chi_prime):
     f = lambda x: float(rigid_mixing_energy(x, chi_prime))
     df = lambda x: float(np.log(x) - np.log(1.0 - x) + chi_prime * (1.0 - 2.0 * x))
     return common_tangent(f, df, (1e-3, 1.0 - 1e-3))
+
+
+# ---------------------------------------------------------------------------
+# Gradient (capillary) terms: (2.39), (2.45)
+# ---------------------------------------------------------------------------
+
+
+def korteweg_xx(phi_g, dphi_g, d2phi_g, phi_l, dphi_l, d2phi_l, p):
+    """K_xx of (2.45) from the fractions and their first and second x-derivatives."""
+    return (p.Gamma1 * (phi_g * d2phi_g - 0.5 * dphi_g**2)
+            + p.Gamma2 * (phi_l * d2phi_l - 0.5 * dphi_l**2)
+            + 0.5 * p.Gamma3 * (phi_g * d2phi_l + phi_l * d2phi_g - dphi_l * dphi_g))
+
+
+def capillary_potential_gradients(d2phi_g, d2phi_l, p):
+    """The gradient parts of Psi_g and Psi_l in (2.39)."""
+    return (-p.Gamma1 * d2phi_g - 0.5 * p.Gamma3 * d2phi_l,
+            -p.Gamma2 * d2phi_l - 0.5 * p.Gamma3 * d2phi_g)

@@ -124,3 +124,20 @@ def test_imbibition_gas_balance_to_round_off():
     out = Outflow()
     Stepper(m, sc.stepper_options(o)).run(0.05, [out])
     assert gas0 - m.totals()["gas"] == pytest.approx(out.total, abs=1e-12)
+
+
+def test_gas_liquid_model_runs_unchanged_on_a_2d_mesh():
+    """Terms are FiPy operators only, so a 2D periodic mesh needs no model change."""
+    from cavities.domains import Periodic2D
+    from cavities.models import GasLiquidModel
+    from cavities.stepper import StepperOptions
+    p = scenes.preset("fig2_4")[0].replace(Gamma=2e-3)
+    dom = Periodic2D(24)
+    rng = np.random.default_rng(1)
+    m = GasLiquidModel(dom, p, {}, 0.55 + 0.01 * (2 * rng.random(dom.ncells) - 1))
+    gas0 = m.totals()["gas"]
+    st = Stepper(m, StepperOptions(dt0=1e-7, dt_max=1e-5))
+    st.run(2e-4)
+    assert m.totals()["gas"] == pytest.approx(gas0, abs=1e-12)
+    assert np.ptp(m.phi_g.value) > 0.02  # the 2D spinodal instability grows
+    assert st.stats.steps > 0 and np.mean(st.stats.sweep_history) < 5

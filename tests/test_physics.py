@@ -80,3 +80,30 @@ def test_gas_liquid_binodal_is_a_common_tangent():
     Pa, _ = physics.gas_liquid_potential(a, p)
     Pb, _ = physics.gas_liquid_potential(b, p)
     assert Pa == pytest.approx(Pb, abs=1e-9)
+
+
+def test_two_phase_capillary_term_is_psi_plus_korteweg_and_matches_the_fipy_operator():
+    """(2.49)'s -Gamma_2[(1-phi) phi'' + phi'^2/2] is Psi_l + K_xx of (2.39b), (2.45) with no
+    gas; the discrete operator of CapillaryPotential converges to it at second order."""
+    import fipy as fp
+    from cavities.terms import CapillaryPotential
+    p = Parameters(Gamma1=0.0, Gamma2=1e-3, Gamma3=0.0)
+    errors = []
+    for n in (100, 200):
+        mesh = fp.PeriodicGrid1D(nx=n, dx=1.0 / n)
+        x = np.asarray(mesh.cellCenters[0])
+        phi = 0.5 + 0.3 * np.sin(2 * np.pi * x)
+        d1 = 0.3 * 2 * np.pi * np.cos(2 * np.pi * x)
+        d2 = -0.3 * (2 * np.pi) ** 2 * np.sin(2 * np.pi * x)
+        zero = np.zeros_like(x)
+        _, psi_l = physics.capillary_potential_gradients(zero, d2, p)
+        exact = psi_l + physics.korteweg_xx(zero, zero, zero, phi, d1, d2, p)
+        np.testing.assert_allclose(exact, -p.Gamma2 * ((1 - phi) * d2 + 0.5 * d1**2), atol=1e-15)
+        var = fp.CellVariable(mesh=mesh, value=phi)
+        cap = CapillaryPotential(var, p.Gamma2)
+        lap, div_phi_grad = np.asarray(cap._lap), np.asarray(cap._div_phi_grad)
+        # the discrete operator CapillaryPotential linearises (its docstring's T_h)
+        T = (np.asarray(((1 - var).arithmeticFaceValue * var.faceGrad).divergence)
+             + 1.5 * (div_phi_grad - phi * lap))
+        errors.append(np.abs(-p.Gamma2 * T - exact).max())
+    assert errors[1] < errors[0] / 3.5  # second order in dx
