@@ -48,12 +48,12 @@ class Domain:
     def interior_faces(self):
         return np.asarray(self.mesh.interiorFaces)
 
-    def flow_velocity(self, speed, where=None):
-        """Rank-1 FaceVariable ``speed * e_x`` on interior faces (or on mask ``where``)."""
-        mask = self.interior_faces if where is None else where
+    def flow_velocity(self, speed):
+        """Face array (dim, faces) of ``speed * e_x`` on interior faces (boundaries
+        carry their fluxes as sources, see :meth:`boundary_weights`)."""
         value = np.zeros((self.dim, self.mesh.numberOfFaces))
-        value[0] = speed * mask
-        return fp.FaceVariable(mesh=self.mesh, rank=1, value=value)
+        value[0] = speed * self.interior_faces
+        return value
 
     def side_faces(self, side):
         faces = {"left": self.mesh.facesLeft, "right": self.mesh.facesRight}

@@ -87,6 +87,15 @@ class Model:
     def _update_homogeneous(self):
         pass
 
+    def _homogeneous(self):
+        """(h, partial derivatives...) of the homogeneous potential at the current state."""
+        raise NotImplementedError
+
+    def _start(self, mu):
+        """Set the coefficients and the potential ``mu`` consistently with the initial state."""
+        self.update_coefficients()
+        mu.setValue(self._homogeneous()[0])
+
     def update_old(self):
         for var in self.variables.values():
             if var._old is not None:
@@ -164,16 +173,14 @@ class GasLiquidModel(Model):
         potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma, source=self.h_phi))
         self.equation = evolution & potential
         self.phi_g, self.mu_g = phi, mu
-        self._init_mu()
+        self._start(mu)
 
-    def _init_mu(self):
-        self.update_coefficients()
-        h, _ = physics.gas_liquid_potential(np.asarray(self.phi_g.value), self.params)
-        self.mu_g.setValue(h)
+    def _homogeneous(self):
+        return physics.gas_liquid_potential(np.asarray(self.phi_g.value), self.params)
 
     def _update_homogeneous(self):
-        p, phi = self.params, np.asarray(self.phi_g.value)
-        h, dh = physics.gas_liquid_potential(phi, p)
+        phi = np.asarray(self.phi_g.value)
+        h, dh = self._homogeneous()
         self.h_phi.setValue(dh)
         self.h_const.setValue(h - dh * phi)
 
@@ -222,7 +229,7 @@ class LiquidSolidModel(Model):
         inflow = -Q0 * (domain.boundary_weights("left") + domain.boundary_weights("right"))
         evolution = (fp.TransientTerm(var=phi)
                      == self.mobility_flux(phi, mu, lambda f: (f * (1 - f), 1 - 2 * f),
-                                           advection=domain.flow_velocity(Q0).value)
+                                           advection=domain.flow_velocity(Q0))
                      + self.coefficient(inflow))
         potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
                                  self.capillary(phi, p.Gamma2, source=self.h_phi))
@@ -230,8 +237,7 @@ class LiquidSolidModel(Model):
                   - fp.DiffusionTerm(coeff=self.dmg_face, var=d)
                   - NewtonSourceTerm(coeff=self.dmg_phi, var=phi) == self.dmg_const)
         self.equation = evolution & potential & damage
-        self.update_coefficients()
-        self.mu.setValue(self._homogeneous()[0])
+        self._start(mu)
 
     def _homogeneous(self):
         """h(phi, d) = sigma'_xx + m Pi_l and its partial derivatives."""
@@ -294,12 +300,11 @@ class RigidModel(Model):
         outflow = speed * domain.boundary_weights("right")
         evolution = (fp.TransientTerm(var=S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
                      == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
-                                           advection=domain.flow_velocity(speed).value))
+                                           advection=domain.flow_velocity(speed)))
         capillary = -fp.DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
         potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
         self.equation = evolution & potential
-        self.update_coefficients()
-        self.mu.setValue(self._homogeneous()[0])
+        self._start(mu)
 
     def _homogeneous(self):
         S, Mr = np.asarray(self.S.value), self.params.Mr

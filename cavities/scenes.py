@@ -8,14 +8,13 @@ parameters into a :class:`~cavities.results.Result`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import numpy as np
 
-from . import domains, models, physics
-from .parameters import (OPEN_UNIT, NON_NEGATIVE, ParameterError, Parameters, Range, check,
-                         preset)
+from . import domains, models
+from .parameters import OPEN_UNIT, ParameterError, Parameters, Range, check, preset
 from .stepper import StepperOptions
 
 

@@ -15,6 +15,7 @@ detection, checkpoints.
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -155,7 +156,7 @@ class Stepper:
             except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
                 m.set_state(saved)
                 self.stats.rejected += 1
-                reason = str(err).split(":")[0][:40]
+                reason = re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])  # a category
                 self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
                 failures += 1
                 self.dt = dt * o.shrink

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from cavities import physics, runner, scenes
-from cavities.analysis import sharp_interface
 from cavities.figures import fig2_5_case, front_position, rms_against_sharp
 from cavities.stepper import Stepper, default_solver
 

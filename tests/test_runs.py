@@ -9,7 +9,7 @@ import pytest
 
 from cavities import cli, runner, scenes
 from cavities.results import Result
-from cavities.stepper import Checkpoint, RunFailed, Snapshots, Stepper
+from cavities.stepper import Checkpoint, RunFailed, Stepper
 
 
 def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
@@ -94,7 +94,6 @@ def test_changed_coefficient_changes_the_matrix():
     m = sc.build(sc, sc.domain(cells, o), p, o)
     m.update_old()
     m.update_coefficients()
-    before = m.equation._prepareLinearSystem(var=None, solver=None, boundaryConditions=(), dt=1e-3)
     from cavities.stepper import default_solver
     s1 = default_solver()
     m.equation._prepareLinearSystem(var=None, solver=s1, boundaryConditions=(), dt=1e-3)
