@@ -40,6 +40,38 @@ class Figure:
     plot: Callable[[Dict[str, Result], str, bool], Dict]
 
 
+@dataclass(frozen=True)
+class AnalyticFigure:
+    """A figure of the semi-analytic models: no scene runs, just arrays.
+
+    ``data(quick)`` returns ``(arrays, meta)``: a dict of numpy arrays and a
+    JSON-ready dict (parameters, settings, notes).  Both are saved as
+    ``<data>/<figure>/data.{npz,json}``; ``plot(arrays, meta, png)`` reads only
+    those and returns the summary written to ``<out>/<figure>.json``.
+    """
+
+    id: str
+    chapter: int
+    caption: str
+    data: Callable[[bool], tuple]
+    plot: Callable[[Dict[str, np.ndarray], Dict, str], Dict]
+
+
+def save_data(folder, arrays, meta):
+    os.makedirs(folder, exist_ok=True)
+    np.savez_compressed(os.path.join(folder, "data.npz"), **arrays)
+    with open(os.path.join(folder, "data.json"), "w") as fh:
+        json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
+
+
+def load_data(folder):
+    with np.load(os.path.join(folder, "data.npz")) as z:
+        arrays = {k: z[k] for k in z.files}
+    with open(os.path.join(folder, "data.json")) as fh:
+        meta = json.load(fh)
+    return arrays, meta
+
+
 def _matches(meta, case):
     return (meta.get("scene") == case.scene and meta.get("cells") == case.cells
             and meta.get("status") in ("complete", "steady")
@@ -74,6 +106,15 @@ def make(fig_id, out_dir="figures", quick=False, progress=True):
         raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
     fig = FIGURES[fig_id]
     base = os.path.join(out_dir, "quick") if quick else out_dir
+    if isinstance(fig, AnalyticFigure):
+        import time
+        from . import __version__
+        t0 = time.perf_counter()
+        arrays, meta = fig.data(quick)
+        meta = dict(meta, figure=fig_id, quick=quick, version=__version__,
+                    wall_time=time.perf_counter() - t0)
+        save_data(os.path.join(base, "data", fig_id), arrays, meta)
+        return replot(fig_id, base, quick=quick)
     results = compute(fig, os.path.join(base, "data"), quick, progress)
     return replot(fig_id, base, results, quick)
 
@@ -82,7 +123,17 @@ def replot(fig_id, base, results=None, quick=False):
     """Plot a figure from its saved data alone."""
     import matplotlib
     matplotlib.use("Agg")
+    if fig_id not in FIGURES:
+        raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
     fig = FIGURES[fig_id]
+    os.makedirs(base, exist_ok=True)
+    png = os.path.join(base, f"{fig_id}.png")
+    if isinstance(fig, AnalyticFigure):
+        arrays, meta = load_data(os.path.join(base, "data", fig_id))
+        summary = fig.plot(arrays, meta, png)
+        with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
+            json.dump(_jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
+        return png
     if results is None:
         results = {c.name: Result.load(os.path.join(base, "data", fig_id, c.name))
                    for c in fig.cases(quick)}
@@ -220,9 +271,22 @@ def _plot_2_6(results, png):
     return {"times": r.t.tolist(), "front": fronts}
 
 
-FIGURES: Dict[str, Figure] = {
+FIGURES: Dict[str, object] = {
     "fig2_4": Figure("fig2_4", 2, "Gas-liquid phase separation (2.46)-(2.47)", _cases_2_4, _plot_2_4),
     "fig2_5": Figure("fig2_5", 2, "Steady through-flow compression against Appendix B",
                      _cases_2_5, _plot_2_5),
     "fig2_6": Figure("fig2_6", 2, "Liquid injection into a rigid porous medium", _cases_2_6, _plot_2_6),
 }
+
+
+#: modules that contribute figures of the semi-analytic models (each defines FIGURES)
+ANALYTIC_FIGURE_MODULES = (".analysis.reduced_figures", ".analysis.toy_figures")
+
+
+def _register_analytic_figures():
+    from importlib import import_module
+    for name in ANALYTIC_FIGURE_MODULES:
+        FIGURES.update(import_module(name, __package__).FIGURES)
+
+
+_register_analytic_figures()

@@ -1,0 +1,2 @@
+"""Figures of the reduced_figures (filled in by its author)."""
+FIGURES = {}

@@ -1,0 +1,2 @@
+"""Figures of the toy_figures (filled in by its author)."""
+FIGURES = {}
