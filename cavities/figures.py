@@ -80,24 +80,23 @@ def _matches(meta, case):
             and (case.t_end is None or meta.get("t_end") == case.t_end))
 
 
-def compute(fig, data_dir, quick=False, progress=True):
-    """Run (or reuse) every case of ``fig``; returns {case name: Result}."""
-    from . import runner
+def compute(fig, data_dir, quick=False, progress=True, executor=None):
+    """Run (or reuse) every case of ``fig``; returns {case name: Result}.
 
-    results = {}
-    for case in fig.cases(quick):
-        out = os.path.join(data_dir, fig.id, case.name)
-        try:
-            cached = Result.load(out)
-        except (FileNotFoundError, OSError, ValueError):
-            cached = None
-        if cached is not None and _matches(cached.meta, case):
-            results[case.name] = cached
-            continue
-        results[case.name] = runner.run(case.scene, set_values=case.set_values, cells=case.cells,
-                                        t_end=case.t_end, times=case.times, out=out,
-                                        progress=progress)
-    return results
+    The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local
+    process pool, or ``executor``: any concurrent.futures executor or a Dask
+    client).  A cached case is reused when :func:`_matches` accepts it; failed
+    cases are rerun.  If any case fails, the others still finish and are saved,
+    then ``RunFailed`` names the failed ones."""
+    from .sweep import run_sweep
+
+    results = run_sweep(fig.cases(quick), os.path.join(data_dir, fig.id), executor=executor,
+                        progress=progress, retry_failed=True)
+    if results.failed:
+        from .stepper import RunFailed  # FiPy is imported (cleanly) by run_sweep
+        raise RunFailed("; ".join(f"{name}: {msg}" for name, msg in results.failed.items()),
+                        min(results[name].meta.get("t_reached") or 0.0 for name in results.failed))
+    return dict(results)
 
 
 def make(fig_id, out_dir="figures", quick=False, progress=True):

@@ -16,6 +16,7 @@ model               unknowns                    thesis
 GasLiquidModel      phi_g, mu_g                 (2.46)-(2.47)
 LiquidSolidModel    phi, mu_l, d                (2.38), (2.48)-(2.49)
 RigidModel          S_g, mu                     (2.54)-(2.56)
+ThreePhaseModel     phi_g, phi, mu_g, mu_l, d   (2.36)-(2.45)
 ==================  ==========================  ============================
 """
 from __future__ import annotations
@@ -26,7 +27,8 @@ import numpy as np
 import fipy as fp
 
 from . import physics
-from .terms import CapillaryPotential, CellCoefficient, NewtonMobilityFlux, NewtonSourceTerm, face_variable
+from .terms import (CapillaryPotential, CellCoefficient, GradientPotentials, NewtonFlux,
+                    NewtonMobilityFlux, NewtonSourceTerm, face_variable)
 
 
 class InadmissibleState(RuntimeError):
@@ -150,6 +152,33 @@ def _mu_equation(mu, homogeneous, capillary):
     return fp.ImplicitSourceTerm(coeff=1.0, var=mu) == rhs + capillary
 
 
+class DamageEquation:
+    """The damage equation (2.38) divided by kappa_c J, Newton-linearised in (phi, d):
+
+        [(1 + a W^+)/J] d - div(4 L_d J_f grad d) - [a (1-d) dW^+/dphi / J] phi = a [W^+ - (1-d) dW^+/dphi phi*] / J,
+
+    with a = 4(1-Theta)/kappa_c and the Lagrangian d_XX = J d/dx(J dd/dx) (1/J lagged)."""
+
+    def __init__(self, model, phi, d):
+        self.model, self.phi, self.d = model, phi, d
+        self.diag, self.dphi, self.const = model.coefficient(), model.coefficient(), model.coefficient()
+        self.face = face_variable(model.mesh)
+        self.equation = (NewtonSourceTerm(coeff=self.diag, var=d)
+                         - fp.DiffusionTerm(coeff=self.face, var=d)
+                         - NewtonSourceTerm(coeff=self.dphi, var=phi) == self.const)
+
+    def update(self):
+        p = self.model.params
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        W, dW = physics.tensile_energy_of_porosity(phi, p)
+        J = physics.jacobian(phi, p.phi0)
+        a = 4.0 * (1.0 - p.Theta) / p.kappa_c
+        self.diag.setValue((1.0 + a * W) / J)
+        self.dphi.setValue(a * (1.0 - d) * dW / J)
+        self.const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
+        self.face.setValue(4.0 * p.L_d * physics.jacobian(np.asarray(self.phi.arithmeticFaceValue), p.phi0))
+
+
 class GasLiquidModel(Model):
     """Gas-liquid phase separation without solid (thesis (2.46)-(2.47)).
 
@@ -220,9 +249,7 @@ class LiquidSolidModel(Model):
         m = self.mesh
         # potential equation coefficients
         self.h_phi, self.h_d, self.h_const = self.coefficient(), self.coefficient(), self.coefficient()
-        # damage equation coefficients (divided by kappa_c)
-        self.dmg_diag, self.dmg_phi, self.dmg_const = self.coefficient(), self.coefficient(), self.coefficient()
-        self.dmg_face = face_variable(m)
+        self.damage = DamageEquation(self, phi, d)
 
         Q0 = p.Q0
         # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
@@ -233,10 +260,7 @@ class LiquidSolidModel(Model):
                      + self.coefficient(inflow))
         potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
                                  self.capillary(phi, p.Gamma2, source=self.h_phi))
-        damage = (NewtonSourceTerm(coeff=self.dmg_diag, var=d)
-                  - fp.DiffusionTerm(coeff=self.dmg_face, var=d)
-                  - NewtonSourceTerm(coeff=self.dmg_phi, var=phi) == self.dmg_const)
-        self.equation = evolution & potential & damage
+        self.equation = evolution & potential & self.damage.equation
         self._start(mu)
 
     def _homogeneous(self):
@@ -254,15 +278,7 @@ class LiquidSolidModel(Model):
         self.h_phi.setValue(h_phi)
         self.h_d.setValue(h_d)
         self.h_const.setValue(h - h_phi * phi - h_d * d)
-        phi_f = np.asarray(self.phi.arithmeticFaceValue)
-        # damage (2.38) / (kappa_c J), Newton in (phi, d); 1/J lagged
-        W, dW = physics.tensile_energy_of_porosity(phi, p)
-        J = physics.jacobian(phi, p.phi0)
-        a = 4.0 * (1.0 - p.Theta) / p.kappa_c
-        self.dmg_diag.setValue((1.0 + a * W) / J)
-        self.dmg_phi.setValue(a * (1.0 - d) * dW / J)
-        self.dmg_const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
-        self.dmg_face.setValue(4.0 * p.L_d * physics.jacobian(phi_f, p.phi0))
+        self.damage.update()
 
     def fields(self):
         phi, d = np.array(self.phi.value), np.array(self.d.value)
@@ -321,3 +337,109 @@ class RigidModel(Model):
 
     def totals(self):
         return {"gas": self.params.phi0 * self.domain.integrate(self.S.value)}
+
+
+def _three_phase_mobilities(Mr):
+    """Face mobilities of (2.36)-(2.37) and their derivatives in (phi_g, phi):
+    gas flux Mr(1-phi_g)phi_g grad mu_g - phi_g phi_l grad mu_l, porosity flux
+    Mr(1-phi)phi_g grad mu_g + (1-phi)phi_l grad mu_l."""
+
+    def gas(f):
+        a, b = f["phi_g"], f["phi"]
+        return [(Mr * (1 - a) * a, {"phi_g": Mr * (1 - 2 * a)}),
+                (-a * (b - a), {"phi_g": 2 * a - b, "phi": -a})]
+
+    def porosity(f):
+        a, b = f["phi_g"], f["phi"]
+        return [(Mr * (1 - b) * a, {"phi_g": Mr * (1 - b), "phi": -Mr * a}),
+                ((1 - b) * (b - a), {"phi_g": b - 1, "phi": 1 - 2 * b + a})]
+
+    return gas, porosity
+
+
+class ThreePhaseModel(Model):
+    """The full gas-liquid-solid model (thesis (2.36)-(2.45)), periodic or bounded.
+
+    dphi_g/dt = d/dx[Mr(1-phi_g)phi_g d mu_g/dx - phi_g phi_l d mu_l/dx]   (2.36)
+    dphi/dt   = d/dx[Mr(1-phi)phi_g d mu_g/dx + (1-phi)phi_l d mu_l/dx]    (2.37)
+    mu_alpha  = Pi_alpha + sigma'_xx + K_xx + gradient part of Psi_alpha    (2.39)-(2.45)
+    and the damage equation (2.38) (:class:`DamageEquation`).  Q0 advects both
+    fractions.  Every gradient term is a bilinear form (physics.gradient_forms),
+    linearised exactly by :class:`~cavities.terms.GradientPotentials`.
+    """
+
+    evolved = ("phi_g", "phi", "d")
+    fractions = ("phi_g", "phi")
+    rate_limited = ("phi_g", "phi")
+
+    def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None):
+        super().__init__(domain, params, options)
+        p = params
+        phi_g = self.cell_variable("phi_g", phi_g_init)
+        phi = self.cell_variable("phi", phi_init)
+        mu_g = self.cell_variable("mu_g", 0.0, old=False)
+        mu_l = self.cell_variable("mu_l", 0.0, old=False)
+        d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
+        d = self.cell_variable("d", d0)
+        self.phi_g, self.phi, self.mu_g, self.mu_l, self.d = phi_g, phi, mu_g, mu_l, d
+        unknowns = {"phi_g": phi_g, "phi": phi}
+        # Newton coefficients of the homogeneous potentials, per potential and unknown
+        self.h = {mu: {v: self.coefficient() for v in ("phi_g", "phi", "d")} for mu in ("mu_g", "mu_l")}
+        self.h_const = {mu: self.coefficient() for mu in ("mu_g", "mu_l")}
+        gradients = GradientPotentials(unknowns, physics.gradient_forms(p),
+                                       {mu: {v: self.h[mu][v] for v in unknowns} for mu in self.h})
+        self._fluxes.append(gradients)
+        self.gradients = gradients
+        gas, porosity = _three_phase_mobilities(p.Mr)
+        advect = domain.flow_velocity(p.Q0) if p.Q0 else None
+        terms = []
+        for var, mobility in ((phi_g, gas), (phi, porosity)):
+            flux = NewtonFlux(unknowns, [mu_g, mu_l], mobility,
+                              newton=self.options.get("newton_mobility", True),
+                              advection=None if advect is None else (var.name, advect))
+            self._fluxes.append(flux)
+            terms.append(fp.TransientTerm(var=var) == flux.term)
+        variables = {"phi_g": phi_g, "phi": phi, "d": d}
+        potentials = []
+        for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
+            newton = [(self.h[name][v], variables[v]) for v in ("phi_g", "phi", "d")]
+            potentials.append(_mu_equation(mu, (newton, self.h_const[name]), gradients.terms[name]))
+        self.damage = DamageEquation(self, phi, d)
+        self.equation = terms[0] & terms[1] & potentials[0] & potentials[1] & self.damage.equation
+        self.update_coefficients()
+        for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
+            mu.setValue(self._homogeneous()[name][0] + gradients.values[name])
+
+    def _homogeneous(self):
+        """{mu: (h, dh/dphi_g, dh/dphi, dh/dd)} with h = Pi_alpha + sigma'_xx (2.40)-(2.41)."""
+        p = self.params
+        a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
+        Pi_g, Pi_l = physics.interaction_potentials(a, b, p)
+        (gg, gf), (lg, lf) = physics.interaction_potential_derivatives(a, b, p)
+        s = physics.effective_stress(b, d, p)
+        s_phi, s_d = physics.effective_stress_derivatives(b, d, p)
+        return {"mu_g": (Pi_g + s, gg, gf + s_phi, s_d), "mu_l": (Pi_l + s, lg, lf + s_phi, s_d)}
+
+    def _update_homogeneous(self):
+        a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
+        for name, (h, h_g, h_f, h_d) in self._homogeneous().items():
+            c = self.h[name]
+            c["phi_g"].setValue(h_g)
+            c["phi"].setValue(h_f)
+            c["d"].setValue(h_d)
+            self.h_const[name].setValue(h - h_g * a - h_f * b - h_d * d)
+        self.damage.update()
+
+    def check_admissible(self):
+        super().check_admissible()
+        phi_l = np.asarray(self.phi.value) - np.asarray(self.phi_g.value)
+        if phi_l.min() <= 0.0:
+            raise InadmissibleState(f"phi_l = phi - phi_g left (0, 1): min {phi_l.min():.3g}")
+
+    def fields(self):
+        a, b, d = (np.array(v.value) for v in (self.phi_g, self.phi, self.d))
+        return {"phi_g": a, "phi": b, "d": d, "sigma": physics.effective_stress(b, d, self.params)}
+
+    def totals(self):
+        return {"gas": self.domain.integrate(self.phi_g.value),
+                "solid": self.domain.integrate(1.0 - np.asarray(self.phi.value))}

@@ -234,3 +234,52 @@ def capillary_potential_gradients(d2phi_g, d2phi_l, p):
     """The gradient parts of Psi_g and Psi_l in (2.39)."""
     return (-p.Gamma1 * d2phi_g - 0.5 * p.Gamma3 * d2phi_l,
             -p.Gamma2 * d2phi_l - 0.5 * p.Gamma3 * d2phi_g)
+
+
+#: how each fraction is made of the model's unknowns (phi_g, phi): phi_l = phi - phi_g
+_UNKNOWNS = {"1": {"1": 1.0}, "phi_g": {"phi_g": 1.0}, "phi": {"phi": 1.0},
+             "phi_l": {"phi": 1.0, "phi_g": -1.0}}
+
+
+def gradient_forms(p):
+    """The gradient parts of mu_g = Psi_g + K_xx and mu_l = Psi_l + K_xx ((2.39), (2.45))
+    as bilinear forms in the unknowns (phi_g, phi):
+
+        sum_{f,g} L[f, g] f lap g  +  sum_{f<=g} B[f, g] grad f . grad g,
+
+    with f in {"1", "phi_g", "phi"} and g in {"phi_g", "phi"}.  Returns
+    ``{"mu_g": (L, B), "mu_l": (L, B)}`` of dicts keyed by (f, g).  The FiPy term
+    :class:`cavities.terms.GradientPotential` discretises exactly these forms; the
+    continuum values agree with :func:`capillary_potential_gradients` +
+    :func:`korteweg_xx` (tested)."""
+    G1, G2, G3 = p.Gamma1, p.Gamma2, p.Gamma3
+    # K_xx (2.45) as ("lap"|"grad", coefficient, f, g) in the fractions
+    korteweg = [("lap", G1, "phi_g", "phi_g"), ("grad", -0.5 * G1, "phi_g", "phi_g"),
+                ("lap", G2, "phi_l", "phi_l"), ("grad", -0.5 * G2, "phi_l", "phi_l"),
+                ("lap", 0.5 * G3, "phi_g", "phi_l"), ("lap", 0.5 * G3, "phi_l", "phi_g"),
+                ("grad", -0.5 * G3, "phi_l", "phi_g")]
+    psi = {"mu_g": [("lap", -G1, "1", "phi_g"), ("lap", -0.5 * G3, "1", "phi_l")],
+           "mu_l": [("lap", -G2, "1", "phi_l"), ("lap", -0.5 * G3, "1", "phi_g")]}
+    order = {"phi_g": 0, "phi": 1}
+    out = {}
+    for name, own in psi.items():
+        L, B = {}, {}
+        for kind, c, f, g in own + korteweg:
+            for fu, cf in _UNKNOWNS[f].items():
+                for gu, cg in _UNKNOWNS[g].items():
+                    if kind == "lap":
+                        L[(fu, gu)] = L.get((fu, gu), 0.0) + c * cf * cg
+                    else:
+                        key = tuple(sorted((fu, gu), key=order.get))
+                        B[key] = B.get(key, 0.0) + c * cf * cg
+        out[name] = ({k: v for k, v in L.items() if v != 0.0}, {k: v for k, v in B.items() if v != 0.0})
+    return out
+
+
+def evaluate_gradient_form(form, values, first, second):
+    """A form of :func:`gradient_forms` from the unknowns' values and derivatives
+    (dicts keyed by "phi_g", "phi"); the continuum counterpart of GradientPotential."""
+    L, B = form
+    vals = dict(values, **{"1": 1.0})
+    return (sum(c * vals[f] * second[g] for (f, g), c in L.items())
+            + sum(c * first[f] * first[g] for (f, g), c in B.items()))

@@ -59,7 +59,8 @@ class Scene:
 
     def stepper_options(self, opts):
         """The scene's step control with any ``tol``/``dt_max``/... options applied."""
-        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change") if opts.get(k) is not None}
+        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol")
+                if opts.get(k) is not None}
         return self.stepper.replace(**over)
 
 
@@ -67,6 +68,8 @@ _STEP_OPTIONS = {
     "tol": Option(None, Range(1e-15, 1e-1), "sweep tolerance (max-norm of the Newton update)"),
     "dt_max": Option(None, Range(0.0, math.inf, open_lo=True), "largest time step"),
     "max_change": Option(None, Range(1e-6, 1.0), "largest change of a field per step"),
+    "time_rtol": Option(None, Range(1e-6, 10.0),
+                        "local time error allowed, relative to the change per step (formation: 0.1)"),
 }
 
 
@@ -104,6 +107,34 @@ def _build_rigid(scene, domain, p, o):
         raise ParameterError(f"Gamma_prime = {gam!r} is outside the allowed range (0, inf)")
     return models.RigidModel(domain, p, dict(o, chi_prime=chi, Gamma_prime=gam),
                              np.full(domain.ncells, 1.0 - o["S_l0"]))
+
+
+# -- spontaneous cavity formation: full model (2.36)-(2.45), (3.1)-(3.2) -------------
+def formation_noise(x, length, amplitude, modes, seed):
+    """nu(x) of (3.1): a sum of ``modes`` sinusoids sin(2 pi n x/L + theta_n), n = 1..modes,
+    with amplitudes and phases uniform random (seeded), scaled so that max|nu| = amplitude.
+    Whole wavelengths only, so nu is periodic with zero mean (the gas total is S0 phi0 L);
+    the same seed gives the same nu on every mesh."""
+    rng = np.random.default_rng(int(seed))
+    amp = rng.random(modes)
+    phase = 2.0 * np.pi * rng.random(modes)
+    n = np.arange(1, modes + 1)
+    fine = np.linspace(0.0, length, 4096, endpoint=False)
+    scale = np.abs(np.sin(2 * np.pi * np.outer(fine, n) / length + phase) @ amp).max()
+    return amplitude * (np.sin(2 * np.pi * np.outer(x, n) / length + phase) @ amp) / scale
+
+
+def _build_formation(scene, domain, p, o):
+    if p.Q0 != 0:
+        raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'formation' "
+                             "(a through-flow on a periodic domain is a bulk translation, §3.1)")
+    phi_g = p.S0 * p.phi0 + formation_noise(domain.x, domain.length, o["amplitude"], o["modes"], o["seed"])
+    phi = np.full(domain.ncells, p.phi0 - abs(p.phi_star))
+    if np.any(phi_g <= 0) or np.any(phi_g >= phi):
+        raise ParameterError(
+            f"amplitude = {o['amplitude']!r} is outside the allowed range: S0 phi0 +- amplitude must lie "
+            f"in (0, phi0 - phi_star) = (0, {p.phi0 - abs(p.phi_star):g})")
+    return models.ThreePhaseModel(domain, p, o, phi_g, phi)
 
 
 SCENES: Dict[str, Scene] = {}
@@ -166,6 +197,22 @@ _register(Scene(
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid,
+))
+
+
+_register(Scene(
+    name="formation",
+    description="spontaneous cavity formation from gas spread through the pores, periodic (Fig 3.1)",
+    equations="(2.36)-(2.45), (3.1)-(3.2)",
+    preset="fig3_1",
+    domain=lambda n, o: domains.Periodic1D(n),
+    options={"amplitude": Option(1e-3, Range(0.0, 0.5, open_lo=True), "max |nu| of the initial noise (3.1)"),
+             "modes": Option(100, Range(1, 10**5, integer=True), "number of sinusoids in the noise"),
+             "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
+             **_STEP_OPTIONS},
+    cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0),
+    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.1, time_rtol=0.1),
+    build=_build_formation,
 ))
 
 

@@ -52,6 +52,12 @@ class StepperOptions:
     max_change: float = 0.5
     max_failures: int = 12
     predictor: bool = True
+    #: relative time-accuracy control (None: off).  The local error of backward
+    #: Euler, estimated from the predictor, must stay below ``time_rtol`` times the
+    #: step's own change (plus ``time_atol``): for a mode growing or decaying at rate
+    #: s this keeps |s dt| <~ 2 time_rtol, whatever the mode's amplitude.
+    time_rtol: Optional[float] = None
+    time_atol: float = 1e-13
 
     def __post_init__(self):
         check("dt0", self.dt0, POSITIVE)
@@ -63,6 +69,9 @@ class StepperOptions:
         check("shrink", self.shrink, Range(0.01, 0.99))
         check("max_change", self.max_change, Range(1e-6, 1.0))
         check("max_failures", self.max_failures, Range(1, 1000, integer=True))
+        if self.time_rtol is not None:
+            check("time_rtol", self.time_rtol, Range(1e-6, 10.0))
+        check("time_atol", self.time_atol, Range(0.0, 1.0))
 
     def replace(self, **kw):
         d = asdict(self)
@@ -83,6 +92,7 @@ class StepInfo:
     sweeps: int
     change: float
     residual: float
+    time_error: float = math.nan  # estimated local error / allowed (<= 1 when controlled)
 
 
 @dataclass
@@ -103,25 +113,42 @@ class Stepper:
         self.t = 0.0
         self.dt = options.dt0
         self._previous = None  # (state, dt) of the last accepted step, for the predictor
+        self._error_shrink = options.shrink
 
     def _predict(self, dt):
-        """Linear extrapolation of the last step as the first Newton iterate."""
+        """Linear extrapolation of the last step (the first Newton iterate); returns it."""
         m = self.model
         state0, dt_prev = self._previous
         now = m.get_state()
         guess = {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
         for name in m.fractions:
             if guess[name].min() <= 0.0 or guess[name].max() >= 1.0:
-                return
+                return guess
         m.set_state(guess, old=False)
+        return guess
+
+    def _extrapolate(self, dt):
+        state0, dt_prev = self._previous
+        now = self.model.get_state()
+        return {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
+
+    def _time_error(self, dt, start, new, guess):
+        """Backward Euler's local error, dt/(dt + dt_prev) |x - x_pred|, over what is allowed."""
+        o = self.options
+        dt_prev = self._previous[1]
+        names = self.model.limited_fields()
+        lte = max(float(np.max(np.abs(new[k] - guess[k]))) for k in names) * dt / (dt + dt_prev)
+        change = max(float(np.max(np.abs(new[k] - start[k]))) for k in names)
+        return lte / (o.time_atol + o.time_rtol * change)
 
     def _attempt(self, dt):
         """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence."""
         m, o = self.model, self.options
         m.update_old()
         start = m.evolved_values()
-        if o.predictor and self._previous is not None:
-            self._predict(dt)
+        guess = None
+        if (o.predictor or o.time_rtol is not None) and self._previous is not None:
+            guess = self._predict(dt) if o.predictor else self._extrapolate(dt)
         prev = start
         residual = math.nan
         last_change = math.inf
@@ -138,7 +165,13 @@ class Stepper:
                 step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in m.limited_fields())
                 if step_change > o.max_change:
                     raise _NoConvergence(f"change per step {step_change:.3g} > max_change")
-                return StepInfo(self.t + dt, dt, sweep, step_change, residual)
+                err = math.nan
+                if o.time_rtol is not None and guess is not None:
+                    err = self._time_error(dt, start, new, guess)
+                    if err > 1.0:
+                        self._error_shrink = max(0.2, 0.9 / math.sqrt(err))
+                        raise _NoConvergence(f"time error {err:.3g} > 1")
+                return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
             last_change = change
         raise _NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g})")
 
@@ -159,7 +192,7 @@ class Stepper:
                 reason = re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])  # a category
                 self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
                 failures += 1
-                self.dt = dt * o.shrink
+                self.dt = dt * (self._error_shrink if str(err).startswith("time error") else o.shrink)
                 if failures >= o.max_failures or self.dt < o.dt_min:
                     raise RunFailed(
                         f"step from t = {self.t:.6g} failed {failures} times, last with dt = "
@@ -171,7 +204,10 @@ class Stepper:
             self.stats.sweep_history.append(info.sweeps)
             if dt >= self.dt * (1 - 1e-12):  # a full step: adapt
                 if info.sweeps <= o.easy_sweeps and info.change < 0.5 * o.max_change:
-                    self.dt = dt * o.grow
+                    grow = o.grow
+                    if not math.isnan(info.time_error):  # the usual sqrt rule for a first-order error
+                        grow = min(o.grow, 0.9 / math.sqrt(max(info.time_error, 1e-12)))
+                    self.dt = dt * max(grow, 1.0)
                 elif info.sweeps >= o.hard_sweeps:
                     self.dt = dt * 0.7
             return info

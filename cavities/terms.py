@@ -34,44 +34,74 @@ def face_variable(mesh, value=0.0, rank=0):
     return fp.FaceVariable(mesh=mesh, value=value, rank=rank)
 
 
-class NewtonMobilityFlux:
-    """The divergence of ``M(phi) grad mu - a phi``, Newton-linearised in (phi, mu).
+class NewtonFlux:
+    """The divergence of ``sum_k M_k(fields) grad mu_k - a c``, Newton-linearised.
 
-    ``M(phi) grad mu ~ M(phi*) grad mu + M'(phi*) grad mu* (phi - phi*)``:
-    a :class:`~fipy.terms.diffusionTerm.DiffusionTerm` in ``mu`` plus a central
-    difference convection term in ``phi`` with velocity ``u = M'(phi*) grad mu*``,
-    minus its value at ``phi*`` (which cancels at convergence).  Face values are
-    arithmetic means, as in the convection term, so the cancellation is exact.
-    An imposed advection velocity ``a`` (a rank-1 face array, e.g. Q0 e_x on
-    interior faces) shares the same convection term, so the pair costs one
-    matrix term.  All coefficients are numpy arrays set in :meth:`update`
-    (FIPY_NOTES: operator-variable expressions are the cost of a 1D sweep).
+    ``M_k grad mu_k ~ M_k* grad mu_k + sum_v dM_k/dv* grad mu_k* (v - v*)``: a
+    :class:`~fipy.terms.diffusionTerm.DiffusionTerm` in each potential ``mu_k``,
+    one central-difference convection term per field ``v`` with velocity
+    ``u_v = sum_k dM_k/dv grad mu_k*``, and the explicit divergence of
+    ``sum_v u_v v*`` (which cancels at convergence).  Face values are arithmetic
+    means, as in the convection term, so the cancellation is exact.  An imposed
+    advection velocity ``a`` of one field ``c`` (``advection=(name, face array)``)
+    shares that field's convection term.  All coefficients are numpy arrays set in
+    :meth:`update` (FIPY_NOTES: operator-variable expressions are the cost of a
+    1D sweep).
 
-    ``mobility(phi_face) -> (M, dM/dphi)`` works on numpy arrays.
+    ``mobility(face_values) -> [(M_k, {name: dM_k/dname}), ...]``, one pair per
+    potential, on numpy arrays of the fields' face values (a dict by name).
     """
 
-    def __init__(self, phi, mu, mobility, scale=1.0, newton=True, advection=None):
-        self.phi, self.mu, self.mobility, self.scale = phi, mu, mobility, scale
-        mesh = phi.mesh
-        self.newton = newton
-        self.advection = (np.zeros((mesh.dim, mesh.numberOfFaces)) if advection is None
-                          else np.asarray(advection))
-        self.M = face_variable(mesh)
-        self.velocity = face_variable(mesh, rank=1, value=-self.advection)
+    def __init__(self, fields, potentials, mobility, scale=1.0, newton=True, advection=None):
+        self.fields, self.potentials, self.mobility = dict(fields), list(potentials), mobility
+        self.scale, self.newton = scale, newton
+        mesh = next(iter(self.fields.values())).mesh
+        self.advected, adv = (None, None) if advection is None else advection
+        self.advection = np.zeros((mesh.dim, mesh.numberOfFaces)) if adv is None else np.asarray(adv)
+        self.M = [face_variable(mesh) for _ in self.potentials]
+        self.velocity = {name: face_variable(mesh, rank=1) for name in self.fields}
+        if self.advected is not None:
+            self.velocity[self.advected].setValue(-self.advection)
         self.newton_flux = face_variable(mesh, rank=1)
-        self.term = (fp.DiffusionTerm(coeff=self.M, var=mu)
-                     + fp.CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi))
+        term = fp.DiffusionTerm(coeff=self.M[0], var=self.potentials[0])
+        for M, mu in zip(self.M[1:], self.potentials[1:]):
+            term = term + fp.DiffusionTerm(coeff=M, var=mu)
+        for name, var in self.fields.items():
+            if newton or name == self.advected:
+                term = term + fp.CentralDifferenceConvectionTerm(coeff=self.velocity[name], var=var)
         if newton:
-            self.term = self.term - self.newton_flux.divergence
+            term = term - self.newton_flux.divergence
+        self.term = term
 
     def update(self):
-        phi_f = np.asarray(self.phi.arithmeticFaceValue)
-        M, dM = self.mobility(phi_f)
-        self.M.setValue(self.scale * M)
-        if self.newton:
-            u = self.scale * dM * np.asarray(self.mu.faceGrad)
-            self.velocity.setValue(u - self.advection)
-            self.newton_flux.setValue(u * phi_f)
+        faces = {name: np.asarray(var.arithmeticFaceValue) for name, var in self.fields.items()}
+        pairs = self.mobility(faces)
+        grads = [np.asarray(mu.faceGrad) for mu in self.potentials] if self.newton else None
+        u = {name: 0.0 for name in self.fields}
+        for (M, dM), Mvar, k in zip(pairs, self.M, range(len(pairs))):
+            Mvar.setValue(self.scale * M)
+            if self.newton:
+                for name, d in dM.items():
+                    u[name] = u[name] + self.scale * d * grads[k]
+        if not self.newton:
+            return
+        flux = 0.0
+        for name, var in self.velocity.items():
+            var.setValue(u[name] - (self.advection if name == self.advected else 0.0))
+            flux = flux + u[name] * faces[name]
+        self.newton_flux.setValue(flux)
+
+
+class NewtonMobilityFlux(NewtonFlux):
+    """``div(M(phi) grad mu - a phi)``: one field, one potential (see :class:`NewtonFlux`);
+    ``mobility(phi_face) -> (M, dM/dphi)``."""
+
+    def __init__(self, phi, mu, mobility, scale=1.0, newton=True, advection=None):
+        def pairs(faces):
+            M, dM = mobility(faces["phi"])
+            return [(M, {"phi": dM})]
+        super().__init__({"phi": phi}, [mu], pairs, scale=scale, newton=newton,
+                         advection=None if advection is None else ("phi", advection))
 
 
 class CapillaryPotential:
@@ -129,3 +159,89 @@ class CapillaryPotential:
             self.source.setValue(np.asarray(self.source.value) + 3.0 * G * lap)
         # R = (3/2) G(phi*) - 2 div(phi* grad phi*) + 3 phi* lap phi*
         self.remainder.setValue(G * (-0.5 * div_phi_grad + 1.5 * phi * lap))
+
+
+class GradientPotentials:
+    """Gradient parts of several chemical potentials, each a bilinear form
+
+        T = sum L[f, g] f lap_h g + sum B[f, g] B_h(f, g)
+
+    in the unknowns (see :func:`cavities.physics.gradient_forms`), discretised with
+    ``lap_h g = div_h(grad_f g)`` and ``B_h(f, g) = div_h(f_f grad_f g) - f lap_h g``,
+    the face sum ``sum_f (A_f d_f / 2V)(grad_f f)(grad_f g)``, symmetric in f, g and
+    the discrete ``grad f . grad g``.  Its exact Newton linearisation is made of FiPy
+    terms only, per unknown v: a DiffusionTerm, a central-difference convection term
+    and a source, using
+
+        d[f lap g] = df lap g* + div(f*_f grad dg) - div(dg_f grad f*) + dg lap f*,
+        d B(f, g)  = div(df_f grad g*) - df lap g* + div(dg_f grad f*) - dg lap f*,
+
+    and the explicit remainder ``R = T(*) - L(*)``, so that a converged sweep solves
+    the discrete T exactly (the two-field :class:`CapillaryPotential` is the case
+    of one unknown).  The quantities shared by the potentials (face values, face
+    gradients, laplacians and div(f_f grad g)) are evaluated once per sweep.
+
+    ``sources[name][v]``: the cell coefficient of an existing NewtonSourceTerm in v
+    of potential ``name``'s equation, to which this term's source is added (the
+    owner sets its own part first, each sweep).
+    """
+
+    def __init__(self, unknowns, forms, sources):
+        self.unknowns = dict(unknowns)
+        self.forms = dict(forms)
+        self.sources = sources
+        mesh = next(iter(self.unknowns.values())).mesh
+        names = list(self.unknowns)
+        self._lap = {g: self.unknowns[g].faceGrad.divergence for g in names}
+        self._div = {(f, g): (self.unknowns[f].arithmeticFaceValue * self.unknowns[g].faceGrad).divergence
+                     for f in names for g in names}
+        self.D, self.U, self.R, self.terms, self.values = {}, {}, {}, {}, {}
+        self._flux = {name: face_variable(mesh, rank=1) for name in self.forms}
+        self._flux_div = {name: f.divergence for name, f in self._flux.items()}
+        for name in self.forms:
+            self.D[name] = {v: face_variable(mesh) for v in names}
+            self.U[name] = {v: face_variable(mesh, rank=1) for v in names}
+            self.R[name] = CellCoefficient(mesh=mesh)
+            term = self.R[name]
+            for v, var in self.unknowns.items():
+                term = (fp.DiffusionTerm(coeff=self.D[name][v], var=var)
+                        + fp.CentralDifferenceConvectionTerm(coeff=self.U[name][v], var=var) + term)
+            self.terms[name] = term
+
+    def update(self):
+        u = {v: np.asarray(var.value) for v, var in self.unknowns.items()}
+        uf = {v: np.asarray(var.arithmeticFaceValue) for v, var in self.unknowns.items()}
+        grad = {v: np.asarray(var.faceGrad) for v, var in self.unknowns.items()}
+        lap = {g: np.asarray(e) for g, e in self._lap.items()}
+        div = {k: np.asarray(e) for k, e in self._div.items()}
+        for name, (L, B) in self.forms.items():
+            D = {v: 0.0 for v in u}
+            U = {v: 0.0 for v in u}
+            S = {v: 0.0 for v in u}
+            T = 0.0
+            for (f, g), c in L.items():
+                if f == "1":
+                    D[g] = D[g] + c
+                    T = T + c * lap[g]
+                    continue
+                S[f] = S[f] + c * lap[g]
+                D[g] = D[g] + c * uf[f]
+                U[g] = U[g] - c * grad[f]
+                S[g] = S[g] + c * lap[f]
+                T = T + c * u[f] * lap[g]
+            for (f, g), c in B.items():
+                U[f] = U[f] + c * grad[g]
+                S[f] = S[f] - c * lap[g]
+                U[g] = U[g] + c * grad[f]
+                S[g] = S[g] - c * lap[f]
+                T = T + c * (div[(f, g)] - u[f] * lap[g])
+            # the linear part at the current iterate: div(sum_v D_v grad v + U_v v_f) + sum_v S_v v
+            self._flux[name].setValue(sum(D[v] * grad[v] + U[v] * uf[v] for v in u))
+            lin = np.asarray(self._flux_div[name]) + sum(S[v] * u[v] for v in u)
+            self.R[name].setValue(T - lin)
+            self.values[name] = T
+            for v in u:
+                self.D[name][v].setValue(D[v])
+                self.U[name][v].setValue(U[v])
+                src = self.sources[name][v]
+                src.setValue(np.asarray(src.value) + S[v])

@@ -1,0 +1,333 @@
+"""Parameter sweeps: many scene runs in parallel processes, each cached on disk, resumable.
+
+``run_sweep(cases, out_dir)`` runs :class:`cavities.figures.Case` objects with
+:func:`cavities.runner.run` on any ``concurrent.futures``-style executor: by
+default a local process pool (``spawn`` context, so no FiPy state is inherited),
+or a Dask ``distributed.Client`` (``pip install "cavities[dask]"``) for sweeps
+that outgrow one machine.
+
+Cache layout (the same as :func:`cavities.figures.compute` always used)::
+
+    <out_dir>/<case name>/result.npz, result.json   one finished (or failed) case
+    <out_dir>/<case name>.partial/                  a case being written (never read)
+    <out_dir>/sweep.json                            what the last sweep did
+
+A worker writes into ``<case>.partial`` and renames it into place when the run
+ends, so an interrupted sweep never leaves a half-written case that looks
+finished: rerunning computes only what is missing.  A case is reused when its
+``result.json`` matches its settings (:func:`cavities.figures._matches`).
+
+Failure policy: a case whose run fails (``RunFailed``, or any exception raised
+by the run) is saved with ``status: failed`` and its message, and the sweep goes
+on.  Runs are deterministic, so by default a failed case with unchanged settings
+is *not* rerun on the next sweep (it would fail again at the same cost); pass
+``retry_failed=True`` after changing the code or the environment.  Errors of the
+executor itself (a worker process killed, a lost Dask worker) are reported but
+not cached, so those cases are rerun next time.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import multiprocessing
+import os
+import shutil
+import sys
+import time
+import traceback
+from concurrent.futures.process import BrokenProcessPool
+
+#: environment a worker needs before numpy/FiPy load (as ``cavities.cli`` sets it)
+WORKER_ENV = {"FIPY_SOLVERS": "scipy", "OMP_NUM_THREADS": "1"}
+#: each worker process should stay below this peak RSS (the sweep warns above it)
+RSS_LIMIT_MIB = 1024.0
+_SUFFIXES = (".partial", ".old")
+
+
+class SweepResults(dict):
+    """``{case name: Result}`` in case order, plus what the sweep did.
+
+    ``cached``: names loaded from disk; ``computed``: names run now;
+    ``failed``: ``{name: message}`` (run now or loaded as failed);
+    ``peak_rss_mib``: ``{name: peak RSS of the worker process that ran it}``.
+    """
+
+    def __init__(self):
+        super().__init__()
+        self.cached, self.computed, self.failed, self.peak_rss_mib = [], [], {}, {}
+
+
+# -- worker side ------------------------------------------------------------------
+def _init_worker():
+    """Clean argv/env for FiPy before it (or numpy) is imported in this process."""
+    for k, v in WORKER_ENV.items():
+        os.environ.setdefault(k, v)
+    from .cli import _import_fipy_cleanly
+    _import_fipy_cleanly()
+
+
+def _peak_rss_mib():
+    import resource
+    # ru_maxrss is in KiB on Linux, in bytes on macOS
+    scale = 1.0 / 2**20 if sys.platform == "darwin" else 1.0 / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+
+
+def _move_into_place(partial, out):
+    """Replace ``out`` by ``partial`` so that a finished case is always on disk."""
+    old = out + ".old"
+    shutil.rmtree(old, ignore_errors=True)
+    if os.path.exists(out):
+        os.replace(out, old)
+    os.replace(partial, out)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _save_error(partial, spec, err):
+    """A failure record for an exception other than RunFailed (nothing else was saved)."""
+    import numpy as np
+    from . import scenes
+    from .results import Result
+    meta = {"scene": spec["scene"], "cells": spec["cells"], "t_end": spec["t_end"],
+            "times": spec["times"], "parameters": {}, "options": dict(spec["set_values"])}
+    try:
+        _, params, options, cells, t_end, times = scenes.setup(
+            spec["scene"], None, spec["set_values"], spec["cells"], spec["t_end"], spec["times"])
+        meta.update(parameters=params.as_dict(), options=options, cells=cells, t_end=t_end,
+                    times=list(times))
+    except Exception:  # noqa: BLE001 - the record is written whatever the settings
+        pass
+    meta.update(status="failed", message=f"{type(err).__name__}: {err}", t_reached=None,
+                traceback=traceback.format_exc())
+    Result(x=np.zeros(0), t=np.zeros(0), fields={}, meta=meta).save(partial)
+    return meta["message"]
+
+
+def run_case(spec, out):
+    """Run one case (``spec``: the fields of a Case) into ``out``; executed in a worker.
+
+    Returns a small dict (``out``, ``status``, ``message``, ``peak_rss_mib``,
+    ``pid``); the results themselves stay on disk."""
+    _init_worker()  # also for executors without an initializer (Dask)
+    from . import runner
+    from .stepper import RunFailed
+
+    partial = out + ".partial"
+    shutil.rmtree(partial, ignore_errors=True)
+    try:
+        res = runner.run(spec["scene"], set_values=spec["set_values"], cells=spec["cells"],
+                         t_end=spec["t_end"], times=spec["times"], out=partial, progress=False)
+        status, message = res.meta["status"], ""
+    except RunFailed as err:  # runner saved the partial results with status failed
+        status, message = "failed", str(err).replace(partial, out)
+    except Exception as err:  # noqa: BLE001 - any error of the run is recorded, not raised
+        status, message = "failed", _save_error(partial, spec, err)
+    _move_into_place(partial, out)
+    return {"out": out, "status": status, "message": message,
+            "peak_rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+
+
+# -- parent side ------------------------------------------------------------------
+def _spec(case):
+    return {"scene": case.scene, "set_values": dict(case.set_values), "cells": case.cells,
+            "t_end": case.t_end, "times": None if case.times is None else tuple(case.times)}
+
+
+def _validate(cases):
+    """Names and settings of every case, before any work (ParameterError otherwise)."""
+    from . import scenes
+    from .parameters import ParameterError
+
+    seen = set()
+    for case in cases:
+        name = case.name
+        if (not isinstance(name, str) or name in ("", ".", "..") or os.sep in name
+                or (os.altsep and os.altsep in name) or name.endswith(_SUFFIXES)
+                or name == "sweep.json"):
+            raise ParameterError(f"case name {name!r} is not usable as a folder name")
+        if name in seen:
+            raise ParameterError(f"case name {name!r} appears twice in the sweep")
+        seen.add(name)
+        try:
+            scenes.setup(case.scene, None, case.set_values, case.cells, case.t_end, case.times)
+        except ParameterError as err:
+            raise ParameterError(f"case {name!r}: {err}") from None
+
+
+def _load(out):
+    from .results import Result
+    try:
+        return Result.load(out)
+    except Exception:  # noqa: BLE001 - missing, truncated or foreign files: not cached
+        return None
+
+
+def _settings_match(meta, case):
+    """The cache rule of :func:`cavities.figures._matches` without its status test."""
+    from .figures import _matches
+    return _matches(dict(meta, status="complete"), case)
+
+
+def _failure_result(case, message):
+    import numpy as np
+    from .results import Result
+    return Result(x=np.zeros(0), t=np.zeros(0), fields={},
+                  meta={"scene": case.scene, "cells": case.cells, "status": "failed",
+                        "message": message})
+
+
+def _as_executor(executor):
+    """A ``distributed.Client`` becomes its concurrent.futures executor."""
+    if type(executor).__module__.startswith("distributed") and hasattr(executor, "get_executor"):
+        return executor.get_executor(pure=False), "Dask cluster"
+    return executor, type(executor).__name__
+
+
+def _stop_pool(pool):
+    """End a local pool now: end running workers, cancel what has not started."""
+    if hasattr(pool, "terminate_workers"):  # Python >= 3.14
+        pool.terminate_workers()
+        return
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # gone after shutdown
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _clock(seconds):
+    seconds = int(round(seconds))
+    return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, retry_failed=False):
+    """Run every case not already on disk, in parallel; returns a :class:`SweepResults`.
+
+    ``cases``: :class:`cavities.figures.Case` objects with distinct names; each
+    is saved as ``<out_dir>/<name>/result.{npz,json}``.  ``executor``: any
+    ``concurrent.futures``-style executor or a ``distributed.Client`` (which must
+    see ``out_dir`` on a shared file system); default a ``spawn`` process pool of
+    ``max_workers`` (default ``min(cases to run, cpu count)``) processes.
+    ``progress``: one line per finished case on stderr (count, elapsed, ETA)
+    and a summary; ``False`` prints only the failed cases and RSS warnings, if any.
+    ``retry_failed``: rerun cases saved as failed (default: report them again).
+    A KeyboardInterrupt stops the workers and is raised again; finished cases
+    stay on disk and the next call resumes from them.
+    """
+    from .cli import _import_fipy_cleanly
+    _import_fipy_cleanly()  # validation builds no mesh but imports the scenes (FiPy)
+    cases = list(cases)
+    _validate(cases)
+    os.makedirs(out_dir, exist_ok=True)
+    t0 = time.perf_counter()
+    say = (lambda text: print(text, file=sys.stderr, flush=True)) if progress else (lambda text: None)
+
+    found, todo, log = {}, [], {}
+    for case in cases:
+        cached = _load(os.path.join(out_dir, case.name))
+        if cached is None or not _settings_match(cached.meta, case):
+            todo.append(case)
+        elif cached.meta.get("status") in ("complete", "steady"):
+            found[case.name] = cached
+        elif retry_failed:
+            todo.append(case)
+        else:
+            found[case.name] = cached
+    n_cached_failed = sum(r.meta.get("status") == "failed" for r in found.values())
+
+    own = executor is None and bool(todo)
+    label = ""
+    if own:
+        workers = max_workers or min(len(todo), os.cpu_count() or 1)
+        executor = cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                          mp_context=multiprocessing.get_context("spawn"))
+        label = f"{workers} process{'es' if workers > 1 else ''}"
+    elif todo:
+        executor, label = _as_executor(executor)
+    say(f"sweep: {len(cases)} cases in {out_dir}: {len(found)} from cache"
+        + (f" ({n_cached_failed} failed earlier; retry_failed=True reruns them)" if n_cached_failed else "")
+        + (f", {len(todo)} to run on {label}" if todo else ""))
+
+    computed, rss = {}, {}
+    futures, done = {}, 0
+    try:
+        for c in todo:
+            futures[executor.submit(run_case, _spec(c), os.path.join(out_dir, c.name))] = c
+        for fut in cf.as_completed(futures):
+            case = futures[fut]
+            try:
+                info = fut.result()
+                res = _load(info["out"])
+                if res is None:
+                    res = _failure_result(case, f"no readable result in {info['out']}")
+                rss[case.name] = info["peak_rss_mib"]
+            except Exception as err:  # noqa: BLE001 - the executor failed, not the run: not cached
+                hint = ""
+                if own and isinstance(err, BrokenProcessPool):
+                    hint = (" [a worker died: out of memory, killed, or a script that starts a sweep "
+                            "without `if __name__ == '__main__':` (spawned workers re-import it)]")
+                info = {"status": "failed", "message": f"{type(err).__name__}: {err}{hint} (not cached)"}
+                res = _failure_result(case, info["message"])
+            computed[case.name] = res
+            done += 1
+            elapsed = time.perf_counter() - t0
+            eta = elapsed / done * (len(todo) - done)
+            wall = res.meta.get("wall_time")
+            say(f"sweep: [{len(found) + done}/{len(cases)}] {case.name}: {res.meta.get('status')}"
+                + (f" in {wall:.1f} s" if wall is not None else "")
+                + (f", worker {rss[case.name]:.0f} MiB" if case.name in rss else "")
+                + f"; elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
+            log[case.name] = {"source": "run", "status": res.meta.get("status"),
+                              "message": res.meta.get("message", ""), "wall_time": wall,
+                              "peak_rss_mib": rss.get(case.name), "pid": info.get("pid")}
+    except KeyboardInterrupt:
+        for fut in futures:
+            fut.cancel()
+        if own:
+            _stop_pool(executor)
+        _write_log(out_dir, cases, found, log, time.perf_counter() - t0, interrupted=True)
+        print(f"sweep: interrupted; {len(found) + done} of {len(cases)} cases are saved in "
+              f"{out_dir}; run again to compute the other {len(todo) - done}", file=sys.stderr)
+        raise
+    finally:
+        if own:
+            executor.shutdown(wait=True)
+
+    results = SweepResults()
+    for case in cases:
+        res = found.get(case.name) or computed[case.name]
+        results[case.name] = res
+        (results.cached if case.name in found else results.computed).append(case.name)
+        if res.meta.get("status") == "failed":
+            results.failed[case.name] = res.meta.get("message", "")
+    results.peak_rss_mib.update(rss)
+    elapsed = time.perf_counter() - t0
+    _write_log(out_dir, cases, found, log, elapsed)
+
+    say(f"sweep: done in {_clock(elapsed)}: {len(results.cached)} from cache, "
+        f"{len(results.computed)} computed, {len(results.failed)} failed"
+        + (f"; worker peak RSS up to {max(rss.values()):.0f} MiB" if rss else ""))
+    if results.failed:
+        print(f"sweep: failed cases ({len(results.failed)}) in {out_dir}:", file=sys.stderr)
+        for name, message in results.failed.items():
+            print(f"  {name}: {message}", file=sys.stderr)
+    over = {n: m for n, m in rss.items() if m > RSS_LIMIT_MIB}
+    if over:
+        print(f"sweep: warning: worker peak RSS above {RSS_LIMIT_MIB:.0f} MiB for {sorted(over)}",
+              file=sys.stderr)
+    return results
+
+
+def _write_log(out_dir, cases, found, log, elapsed, interrupted=False):
+    entries = {}
+    for case in cases:
+        if case.name in found:
+            m = found[case.name].meta
+            entries[case.name] = {"source": "cache", "status": m.get("status"),
+                                  "message": m.get("message", ""), "wall_time": m.get("wall_time")}
+        elif case.name in log:
+            entries[case.name] = log[case.name]
+        else:
+            entries[case.name] = {"source": None, "status": "not run"}
+    with open(os.path.join(out_dir, "sweep.json"), "w") as fh:
+        json.dump({"elapsed": elapsed, "interrupted": interrupted, "cases": entries}, fh, indent=2)

@@ -1,0 +1,249 @@
+"""The sweep runner (cavities.sweep): parallel = serial bit for bit, cache, resume, failures, Dask.
+
+Cases are cheap gas-liquid runs (50 cells, t_end = 2e-5: about 1 s each).  The
+case ``bad`` starts from noise of half-width 0.5 around phi_g0 = 0.55, so its
+initial state leaves (0, 1) and the stepper gives up at t = 0 (RunFailed).
+"""
+import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
+import contextlib
+import io
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+
+from cavities import runner, sweep
+from cavities.figures import Case, Figure, compute
+from cavities.parameters import ParameterError
+from cavities.stepper import RunFailed
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OK = [Case(f"seed={s}", "gas-liquid", {"seed": s}, cells=50, t_end=2e-5) for s in range(3)]
+OK.append(Case("phi_g0=0.5", "gas-liquid", {"phi_g0": 0.5}, cells=50, t_end=2e-5))
+BAD = Case("bad", "gas-liquid", {"amplitude": 0.5}, cells=50, t_end=2e-5)
+CASES = OK + [BAD]
+
+
+class InProcess(cf.Executor):
+    """Runs each submitted case at once in this process and records which were submitted."""
+
+    def __init__(self):
+        self.submitted = []
+
+    def submit(self, fn, *args, **kwargs):
+        self.submitted.append(os.path.basename(args[1]))
+        fut = cf.Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except Exception as err:
+            fut.set_exception(err)
+        return fut
+
+
+class Forbidden(cf.Executor):
+    def submit(self, fn, *args, **kwargs):
+        raise AssertionError("a cached case was submitted again")
+
+
+def same(a, b):
+    return (np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t) and set(a.fields) == set(b.fields)
+            and all(np.array_equal(a[k], b[k]) for k in a.fields))
+
+
+@pytest.fixture(scope="module")
+def pooled(tmp_path_factory):
+    """All cases on the default process pool (2 workers), with its stderr."""
+    out = str(tmp_path_factory.mktemp("pool"))
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        res = sweep.run_sweep(CASES, out, max_workers=2)
+    return out, res, err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """The same cases run one after the other in this process with runner.run."""
+    base = tmp_path_factory.mktemp("serial")
+    out = {}
+    for c in CASES:
+        try:
+            out[c.name] = runner.run(c.scene, set_values=c.set_values, cells=c.cells, t_end=c.t_end,
+                                     out=str(base / c.name), progress=False)
+        except RunFailed:
+            out[c.name] = sweep._load(str(base / c.name))
+    return out
+
+
+def test_parallel_equals_serial_bit_for_bit(pooled, serial):
+    out, res, _ = pooled
+    assert list(res) == [c.name for c in CASES] and res.computed == list(res)
+    for c in CASES:
+        assert same(res[c.name], serial[c.name]), c.name
+        assert res[c.name].meta["stats"] == serial[c.name].meta["stats"]
+    # the runs happened in other processes, each well under the 1 GiB budget
+    log = json.load(open(os.path.join(out, "sweep.json")))["cases"]
+    assert all(e["pid"] != os.getpid() for e in log.values())
+    assert len({e["pid"] for e in log.values()}) == 2
+    assert all(0 < res.peak_rss_mib[n] < sweep.RSS_LIMIT_MIB for n in res)
+
+
+def test_failed_case_is_reported_and_the_others_finish(pooled, tmp_path):
+    out, res, err = pooled
+    assert list(res.failed) == ["bad"] and "t = 0" in res.failed["bad"]
+    assert all(res[c.name].meta["status"] == "complete" for c in OK)
+    # the failed run is saved with its last accepted state; the summary names it
+    assert res["bad"].meta["status"] == "failed" and np.all(res["bad"].t == 0)
+    assert "failed cases (1)" in err and "  bad: step from t = 0" in err
+    assert err.count("sweep: [") == len(CASES) and "ETA" in err
+    # policy: a failed case with unchanged settings is not rerun unless retry_failed
+    shutil.copytree(out, tmp_path / "copy")
+    again = InProcess()
+    res2 = sweep.run_sweep(CASES, str(tmp_path / "copy"), executor=again, progress=False)
+    assert again.submitted == [] and list(res2.failed) == ["bad"]
+    retry = InProcess()
+    res3 = sweep.run_sweep(CASES, str(tmp_path / "copy"), executor=retry, progress=False,
+                           retry_failed=True)
+    assert retry.submitted == ["bad"] and same(res3["bad"], res["bad"])
+
+
+def test_second_call_loads_from_cache(pooled):
+    out, res, _ = pooled
+    stamps = {c.name: os.stat(os.path.join(out, c.name, "result.npz")).st_mtime_ns for c in CASES}
+    again = sweep.run_sweep(CASES, out, executor=Forbidden(), progress=False)
+    assert again.cached == [c.name for c in CASES] and again.computed == []
+    for c in CASES:
+        assert same(again[c.name], res[c.name])
+        assert again[c.name].meta["wall_time"] == res[c.name].meta["wall_time"]
+        assert os.stat(os.path.join(out, c.name, "result.npz")).st_mtime_ns == stamps[c.name]
+    # a changed setting is a different run: only that case is submitted
+    changed = [OK[0], Case(OK[1].name, "gas-liquid", {"seed": 7}, cells=50, t_end=2e-5)]
+    with pytest.raises(AssertionError, match="submitted again"):
+        sweep.run_sweep(changed, out, executor=Forbidden(), progress=False)
+
+
+def test_resume_computes_only_the_missing_cases(pooled, tmp_path):
+    _, ref, _ = pooled
+    out = str(tmp_path)
+    first = InProcess()
+    sweep.run_sweep(OK[:2], out, executor=first, progress=False)
+    assert first.submitted == [OK[0].name, OK[1].name]
+    # what an interrupted run can leave: a half-written case and a truncated file
+    shutil.copytree(os.path.join(out, OK[0].name), os.path.join(out, OK[2].name + ".partial"))
+    with open(os.path.join(out, OK[1].name, "result.npz"), "r+b") as fh:
+        fh.truncate(100)
+    rest = InProcess()
+    res = sweep.run_sweep(OK, out, executor=rest, progress=False)
+    assert rest.submitted == [OK[1].name, OK[2].name, OK[3].name]
+    assert res.cached == [OK[0].name]
+    assert all(same(res[c.name], ref[c.name]) for c in OK)
+    assert not [p for p in os.listdir(out) if p.endswith((".partial", ".old"))]
+
+
+def test_interrupt_keeps_finished_cases_and_resumes(tmp_path):
+    """SIGINT to a running sweep (one worker): it stops the worker and exits;
+    the finished cases stay, and the next sweep runs only the others."""
+    out = str(tmp_path / "sweep")
+    script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {REPO!r})
+        from cavities.figures import Case
+        from cavities.sweep import run_sweep
+        cases = [Case(f"seed={{s}}", "gas-liquid", {{"seed": s}}, cells=50, t_end=2e-5) for s in range(4)]
+        run_sweep(cases, {out!r}, max_workers=1)
+    """)
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 40
+    while not os.path.exists(os.path.join(out, "seed=0", "result.json")):
+        assert time.time() < deadline and proc.poll() is None, "first case never finished"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode != 0 and "interrupted" in err and "KeyboardInterrupt" in err
+    assert json.load(open(os.path.join(out, "sweep.json")))["interrupted"]
+    finished = [f"seed={s}" for s in range(4) if os.path.exists(os.path.join(out, f"seed={s}", "result.json"))]
+    assert "seed=0" in finished and len(finished) < 4
+    resumed = InProcess()
+    res = sweep.run_sweep([Case(f"seed={s}", "gas-liquid", {"seed": s}, cells=50, t_end=2e-5)
+                           for s in range(4)], out, executor=resumed, progress=False)
+    assert sorted(resumed.submitted + finished) == [f"seed={s}" for s in range(4)]
+    assert res.cached == finished and not res.failed
+
+
+def test_errors_of_the_run_and_of_the_executor(tmp_path, monkeypatch):
+    real = runner.run
+
+    def broken(scene, **kw):
+        if kw["set_values"].get("seed") == 1:
+            raise ValueError("boom")
+        return real(scene, **kw)
+
+    monkeypatch.setattr(runner, "run", broken)
+    ex = InProcess()
+    res = sweep.run_sweep(OK[:3], str(tmp_path), executor=ex, progress=False)
+    assert list(res.failed) == ["seed=1"] and res.failed["seed=1"] == "ValueError: boom"
+    on_disk = sweep._load(str(tmp_path / "seed=1")).meta
+    assert on_disk["status"] == "failed" and "ValueError" in on_disk["traceback"]
+    assert on_disk["parameters"]["Gamma1"] > 0  # the record carries the full settings
+    assert res["seed=2"].meta["status"] == "complete"
+
+    class Lost(InProcess):  # e.g. a worker process killed by the OS
+        def submit(self, fn, *args, **kwargs):
+            self.submitted.append(os.path.basename(args[1]))
+            fut = cf.Future()
+            fut.set_exception(BrokenProcessPool("worker died"))
+            return fut
+
+    lost = Lost()
+    res = sweep.run_sweep([OK[3]], str(tmp_path), executor=lost, progress=False)
+    assert "BrokenProcessPool" in res.failed[OK[3].name]
+    assert not os.path.exists(tmp_path / OK[3].name)  # not cached: rerun next time
+    again = InProcess()
+    sweep.run_sweep([OK[3]], str(tmp_path), executor=again, progress=False)
+    assert again.submitted == [OK[3].name]
+
+
+def test_bad_input_raises_before_any_work(tmp_path):
+    with pytest.raises(ParameterError, match="appears twice"):
+        sweep.run_sweep([OK[0], OK[0]], str(tmp_path / "a"), executor=Forbidden())
+    with pytest.raises(ParameterError, match=r"case 'x'.*amplitude"):
+        sweep.run_sweep([OK[0], Case("x", "gas-liquid", {"amplitude": 0.9}, cells=50)],
+                        str(tmp_path / "b"), executor=Forbidden())
+    with pytest.raises(ParameterError, match="folder name"):
+        sweep.run_sweep([Case("a/b", "gas-liquid", {}, cells=50)], str(tmp_path / "c"),
+                        executor=Forbidden())
+    assert os.listdir(tmp_path) == []
+
+
+def test_compute_finishes_the_others_then_raises(tmp_path):
+    fig = Figure("figX", 2, "test", lambda quick: [OK[0], BAD], plot=None)
+    with pytest.raises(RunFailed, match="bad: step from t = 0"):
+        compute(fig, str(tmp_path), progress=False, executor=InProcess())
+    assert sweep._load(str(tmp_path / "figX" / OK[0].name)).meta["status"] == "complete"
+    # compute keeps its cache rule: finished cases are reused, failed ones rerun
+    ex = InProcess()
+    with pytest.raises(RunFailed):
+        compute(fig, str(tmp_path), progress=False, executor=ex)
+    assert ex.submitted == ["bad"]
+
+
+def test_dask_local_cluster_gives_the_same_results(pooled, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, ref, _ = pooled
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None, memory_limit="1GiB",
+                                  silence_logs=40) as cluster, distributed.Client(cluster) as client:
+        res = sweep.run_sweep(CASES, str(tmp_path), executor=client, progress=False)
+        worker_pids = set(client.run(os.getpid).values())
+    assert res.computed == [c.name for c in CASES] and list(res.failed) == ["bad"]
+    assert all(same(res[c.name], ref[c.name]) for c in CASES)
+    log = json.load(open(tmp_path / "sweep.json"))["cases"]
+    assert {e["pid"] for e in log.values()} <= worker_pids
+    assert all(0 < m < sweep.RSS_LIMIT_MIB for m in res.peak_rss_mib.values())
