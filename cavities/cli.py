@@ -1,4 +1,4 @@
-"""Command line: ``cavities list | run | figure | replot``.
+"""Command line: ``cavities list | run | figure | replot | stability | reduced | toy``.
 
 FiPy inspects ``sys.argv`` for its own flags (``--petsc``, ``--inline``,
 ``--cache``, ...) when it is imported.  This module parses our arguments first
@@ -13,6 +13,7 @@ import os
 import sys
 
 from .parameters import ParameterError
+from .results import _jsonable
 
 #: FiPy's own command-line flags (fipy/tools/parser.py, fipy/solvers, fipy/tools/inline.py)
 FIPY_FLAGS = ("--petsc", "--trilinos", "--scipy", "--pyamgx", "--inline", "--cache", "--no-cache",
@@ -75,7 +76,41 @@ def build_parser():
     p.add_argument("id")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--out", default="figures")
+    calculators = {
+        "stability": "linear stability of the homogeneous state (§3.2): k*, s*, band, pi/k*",
+        "reduced": "equilibria of the reduced model (§3.3): global and local minima "
+                   "(settings phi_s_bar, phi_g_bar, phi_l_b)",
+        "toy": "toy model of collapse (§4.3.1, §5.3): delta_1, delta_2, sigma_plat "
+               "(settings M, p_ce, delta_g0, phi0, C, tau, J)",
+    }
+    for name, text in calculators.items():
+        c = sub.add_parser(name, help=text)
+        c.add_argument("--preset")
+        c.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE")
+        c.add_argument("--json", action="store_true", help="print one JSON object")
     return ap
+
+
+def _calculator(name, preset_name, set_values):
+    """Run one of the quick calculators; parameters and settings share ``--set``."""
+    from . import parameters
+    params, _ = parameters.preset(preset_name or ("fig4_2" if name == "toy" else "fig3_1"))
+    names = set(parameters.names()) | {"Gamma"}
+    settings = {k: v for k, v in set_values.items() if k not in names}
+    params = params.replace(**{k: v for k, v in set_values.items() if k in names})
+    if name == "stability":
+        from .analysis import stability
+        if settings:
+            raise ParameterError(f"unknown parameter(s) {sorted(settings)} for 'stability'; "
+                                 f"known: {', '.join(parameters.names())}")
+        return stability.calculate(params)
+    if name == "reduced":
+        from .analysis import reduced
+        return reduced.calculate(params, settings)
+    from .analysis import toy
+    if "phi0" in set_values or preset_name:
+        settings.setdefault("phi0", params.phi0)
+    return toy.calculate(settings)
 
 
 def _import_fipy_cleanly():
@@ -105,6 +140,18 @@ def _list():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if args.command in ("stability", "reduced", "toy"):  # no FiPy needed
+        try:
+            out = _calculator(args.command, args.preset, _set_pairs(args.set))
+        except ParameterError as err:
+            print(f"cavities: error: {err}", file=sys.stderr)
+            return 2
+        if args.json:
+            print(json.dumps(_jsonable(out)))
+        else:
+            for k, v in out.items():
+                print(f"{k:14s} {v}")
+        return 0
     _import_fipy_cleanly()
     try:
         if args.command == "list":

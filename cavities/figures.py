@@ -144,6 +144,27 @@ def replot(fig_id, base, results=None, quick=False):
     return png
 
 
+def chapter_main(fig_ids, description, argv=None):
+    """The body of ``runs/chapterN.py``: make each figure (``--quick``, ``--out``, ``--quiet``)."""
+    import argparse
+    import time
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
+    ap.add_argument("--out", default="figures")
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--only", nargs="*", metavar="ID", help="only these figures")
+    args = ap.parse_args(argv)
+    for fig_id in args.only or fig_ids:
+        if fig_id not in fig_ids:
+            raise ParameterError(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
+    total = time.perf_counter()
+    for fig_id in args.only or fig_ids:
+        t0 = time.perf_counter()
+        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet)
+        print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    print(f"total {time.perf_counter() - total:.1f} s", flush=True)
+
+
 def _shades(n, cmap):
     import matplotlib.pyplot as plt
     return [plt.get_cmap(cmap)(0.3 + 0.7 * i / max(1, n - 1)) for i in range(n)]
@@ -279,7 +300,7 @@ FIGURES: Dict[str, object] = {
 
 
 #: modules that contribute figures of the semi-analytic models (each defines FIGURES)
-ANALYTIC_FIGURE_MODULES = (".analysis.reduced_figures", ".analysis.toy_figures")
+ANALYTIC_FIGURE_MODULES = (".analysis.reduced_figures", ".analysis.toy_figures", ".analysis.stability_figures")
 
 
 def _register_analytic_figures():

@@ -457,7 +457,8 @@ def numerical_operator(k, p, cells=32, h=1e-20):
     x = np.arange(cells) * dx
     mode = np.cos(k * x)
     A = np.zeros((2, 2), dtype=complex)
-    for j, (dg, df) in enumerate(((h * mode, 0.0), (0.0, h * mode))):
+    zero = np.zeros(cells)
+    for j, (dg, df) in enumerate(((h * mode, zero), (zero, h * mode))):
         r = discrete_rhs(phi_g0 + 1j * dg, phi0p + 1j * df, p, dx)
         for i in range(2):
             A[i, j] = 2.0 / cells * np.sum(r[i].imag / h * np.exp(-1j * k * x))

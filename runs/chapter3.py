@@ -1,0 +1,25 @@
+"""Regenerate the computed figures of thesis Chapter 3 (Figs 3.3, 3.4 (linear stability curve), 3.6, 3.7, 3.8).
+
+    python runs/chapter3.py            # default resolution, into figures/
+    python runs/chapter3.py --quick    # low-resolution preview, into figures/quick/
+    python runs/chapter3.py --only fig3_3
+
+Each simulation case is cached under figures/data/ (or figures/quick/data/) and
+reused; delete a case's folder to recompute it.  ``cavities replot ID`` re-plots
+a figure from its saved data alone.
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from cavities.cli import _import_fipy_cleanly  # noqa: E402
+
+CHAPTER3 = ('fig3_3', 'fig3_4_lsa', 'fig3_6', 'fig3_7', 'fig3_8')
+
+if __name__ == "__main__":
+    _import_fipy_cleanly()
+    from cavities import figures
+    figures.chapter_main(CHAPTER3, __doc__.splitlines()[0],
+                         sys.argv[1:] + ["--out", os.path.join(os.path.dirname(__file__), "..", "figures")]
+                         if "--out" not in sys.argv else sys.argv[1:])

@@ -1,0 +1,25 @@
+"""Regenerate the computed figures of thesis Chapter 4 (Figs 4.5, 4.6, 4.9: reduced and toy models).
+
+    python runs/chapter4.py            # default resolution, into figures/
+    python runs/chapter4.py --quick    # low-resolution preview, into figures/quick/
+    python runs/chapter4.py --only fig4_5
+
+Each simulation case is cached under figures/data/ (or figures/quick/data/) and
+reused; delete a case's folder to recompute it.  ``cavities replot ID`` re-plots
+a figure from its saved data alone.
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from cavities.cli import _import_fipy_cleanly  # noqa: E402
+
+CHAPTER4 = ('fig4_5', 'fig4_6', 'fig4_9')
+
+if __name__ == "__main__":
+    _import_fipy_cleanly()
+    from cavities import figures
+    figures.chapter_main(CHAPTER4, __doc__.splitlines()[0],
+                         sys.argv[1:] + ["--out", os.path.join(os.path.dirname(__file__), "..", "figures")]
+                         if "--out" not in sys.argv else sys.argv[1:])
