@@ -59,7 +59,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                 steady_time=steady.reached if steady else None,
                 wall_time=time.perf_counter() - wall0,
                 stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
-                       "rejected": stepper.stats.rejected},
+                       "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,
+                       "rejection_reasons": dict(stepper.stats.reasons)},
                 totals=snaps.totals)
     result = Result(x=domain.x, t=np.array(snaps.t),
                     fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta)

@@ -69,7 +69,7 @@ _STEP_OPTIONS = {
     "dt_max": Option(None, Range(0.0, math.inf, open_lo=True), "largest time step"),
     "max_change": Option(None, Range(1e-6, 1.0), "largest change of a field per step"),
     "time_rtol": Option(None, Range(1e-6, 10.0),
-                        "local time error allowed, relative to the change per step (formation: 0.1)"),
+                        "local time error allowed, relative to the change per step (formation: 0.3)"),
 }
 
 
@@ -128,13 +128,13 @@ def _build_formation(scene, domain, p, o):
     if p.Q0 != 0:
         raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'formation' "
                              "(a through-flow on a periodic domain is a bulk translation, §3.1)")
-    phi_g = p.S0 * p.phi0 + formation_noise(domain.x, domain.length, o["amplitude"], o["modes"], o["seed"])
-    phi = np.full(domain.ncells, p.phi0 - abs(p.phi_star))
-    if np.any(phi_g <= 0) or np.any(phi_g >= phi):
+    phi_g0, phi0p = p.S0 * p.phi0, p.phi0 - abs(p.phi_star)
+    if not 0 < phi_g0 - o["amplitude"] < phi_g0 + o["amplitude"] < phi0p:
         raise ParameterError(
             f"amplitude = {o['amplitude']!r} is outside the allowed range: S0 phi0 +- amplitude must lie "
-            f"in (0, phi0 - phi_star) = (0, {p.phi0 - abs(p.phi_star):g})")
-    return models.ThreePhaseModel(domain, p, o, phi_g, phi)
+            f"in (0, phi0 - phi_star) = (0, {phi0p:g})")
+    phi_g = phi_g0 + formation_noise(domain.x, domain.length, o["amplitude"], o["modes"], o["seed"])
+    return models.ThreePhaseModel(domain, p, o, phi_g, np.full(domain.ncells, phi0p))
 
 
 SCENES: Dict[str, Scene] = {}
@@ -211,7 +211,7 @@ _register(Scene(
              "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
              **_STEP_OPTIONS},
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0),
-    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.1, time_rtol=0.1),
+    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.1, time_rtol=0.3, damping=True),
     build=_build_formation,
 ))
 

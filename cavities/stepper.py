@@ -58,6 +58,8 @@ class StepperOptions:
     #: s this keeps |s dt| <~ 2 time_rtol, whatever the mode's amplitude.
     time_rtol: Optional[float] = None
     time_atol: float = 1e-13
+    #: halve a sweep's update while it leaves the admissible set (instead of rejecting the step)
+    damping: bool = False
 
     def __post_init__(self):
         check("dt0", self.dt0, POSITIVE)
@@ -100,6 +102,7 @@ class Stats:
     steps: int = 0
     sweeps: int = 0
     rejected: int = 0
+    damped: int = 0
     reasons: Dict[str, int] = field(default_factory=dict)
     wall: float = 0.0
     sweep_history: List[int] = field(default_factory=list)
@@ -121,11 +124,34 @@ class Stepper:
         state0, dt_prev = self._previous
         now = m.get_state()
         guess = {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
-        for name in m.fractions:
-            if guess[name].min() <= 0.0 or guess[name].max() >= 1.0:
-                return guess
         m.set_state(guess, old=False)
+        try:
+            m.check_admissible()
+        except InadmissibleState:  # start from the old state instead
+            m.set_state(now, old=False)
         return guess
+
+    def _damp(self, before):
+        """Newton globalisation: if a sweep left the admissible set (a fraction outside
+        (0, 1)), halve the update until it is admissible (at most 8 halvings, else raise).
+        Returns True if the update was damped (the sweep then cannot count as converged)."""
+        m = self.model
+        try:
+            m.check_admissible()
+            return False
+        except InadmissibleState as err:
+            after, first = m.get_state(), err
+        lam = 1.0
+        for _ in range(8):
+            lam *= 0.5
+            m.set_state({k: before[k] + lam * (after[k] - before[k]) for k in after}, old=False)
+            try:
+                m.check_admissible()
+                self.stats.damped += 1
+                return True
+            except InadmissibleState:
+                continue
+        raise first
 
     def _extrapolate(self, dt):
         state0, dt_prev = self._previous
@@ -153,15 +179,16 @@ class Stepper:
         residual = math.nan
         last_change = math.inf
         for sweep in range(1, o.max_sweeps + 1):
+            before = m.get_state() if o.damping else None
             residual = float(m.sweep(dt, self.solver))
-            m.check_admissible()
+            damped = o.damping and self._damp(before)
             new = m.evolved_values()
             change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
             prev = new
             self.stats.sweeps += 1
             # converged when this update, or the next one predicted from the
             # observed contraction (change/last_change), is below tol
-            if change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol):
+            if not damped and (change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol)):
                 step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in m.limited_fields())
                 if step_change > o.max_change:
                     raise _NoConvergence(f"change per step {step_change:.3g} > max_change")
