@@ -291,11 +291,62 @@ def _plot_2_6(results, png):
     return {"times": r.t.tolist(), "front": fronts}
 
 
+# -- Fig 3.1 --------------------------------------------------------------------
+#: the quick version: 48 cells (cavities only 2-3 cells wide), a 1e-3 noise so that the
+#: separation comes at t ~ 8e-4, and looser step control (about a minute on one core)
+FIG3_1_QUICK = dict(cells=48, t_end=1.5e-3, times=(0.0, 6e-4, 8e-4, 1e-3, 1.5e-3),
+                    set_values={"amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5})
+
+
+def _cases_3_1(quick):
+    if quick:
+        q = FIG3_1_QUICK
+        return [Case("formation", "formation", q["set_values"], cells=q["cells"], t_end=q["t_end"],
+                     times=q["times"])]
+    return [Case("formation", "formation", {}, cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0))]
+
+
+def _plot_3_1(results, png):
+    import matplotlib.pyplot as plt
+    from .analysis import diagnostics
+    r = results["formation"]
+    p = Parameters(**r.meta["parameters"])
+    fig, axes = plt.subplots(4, 1, figsize=(7, 8.5), sharex=True)
+    shades = _shades(len(r.t), "viridis_r")
+    panels = (("phi_g", r"$\phi_g$", lambda f: f["phi_g"]), ("phi_s", r"$\phi_s$", lambda f: 1 - f["phi"]),
+              ("d", r"$d$", lambda f: f["d"]), ("sigma", r"$\sigma'_{xx}$", lambda f: f["sigma"]))
+    states = []
+    for i, t in enumerate(r.t):
+        snap = {k: r[k][i] for k in ("phi_g", "phi", "d", "sigma")}
+        diag = diagnostics.diagnose(r.x, snap, p, length=r.meta["domain"]["length"])
+        states.append(dict(t=float(t), state=diag.state, count=len(diag.regions), sizes=diag.sizes,
+                           packing_phi_s=diag.packing_phi_s, packing_phi_s_spread=diag.packing_phi_s_spread,
+                           max_abs_stress_in_cavities=diag.max_abs_stress_in_cavities,
+                           max_phi_g=float(snap["phi_g"].max()), min_phi_s=float(1 - snap["phi"].max()),
+                           energies=diag.energies))
+        for ax, (_, label, get) in zip(axes, panels):
+            ax.plot(r.x, get(snap), color=shades[i], lw=1.1, label=f"t = {t:g}")
+    for ax, (_, label, _) in zip(axes, panels):
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.35))
+    axes[-1].set_xlabel("x")
+    axes[-1].set_xlim(0, r.meta["domain"]["length"])
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    gas = [t["gas"] for t in r.meta["totals"]]
+    solid = [t["solid"] for t in r.meta["totals"]]
+    return {"snapshots": states, "gas_drift": float(np.ptp(gas)), "solid_drift": float(np.ptp(solid)),
+            "cells": r.meta["cells"], "stats": r.meta["stats"], "wall_time": r.meta["wall_time"]}
+
+
 FIGURES: Dict[str, object] = {
     "fig2_4": Figure("fig2_4", 2, "Gas-liquid phase separation (2.46)-(2.47)", _cases_2_4, _plot_2_4),
     "fig2_5": Figure("fig2_5", 2, "Steady through-flow compression against Appendix B",
                      _cases_2_5, _plot_2_5),
     "fig2_6": Figure("fig2_6", 2, "Liquid injection into a rigid porous medium", _cases_2_6, _plot_2_6),
+    "fig3_1": Figure("fig3_1", 3, "Spontaneous cavity formation (2.36)-(2.45) from (3.1)-(3.2)",
+                     _cases_3_1, _plot_3_1),
 }
 
 

@@ -28,7 +28,7 @@ import fipy as fp
 
 from . import physics
 from .terms import (CapillaryPotential, CellCoefficient, GradientPotentials, NewtonFlux,
-                    NewtonMobilityFlux, NewtonSourceTerm, face_variable)
+                    NewtonMobilityFlux, NewtonSourceTerm, couple, face_variable)
 
 
 class InadmissibleState(RuntimeError):
@@ -103,9 +103,16 @@ class Model:
             if var._old is not None:
                 var.updateOld()
 
+    #: fields projected onto [0, 1] after each sweep (their exact solutions lie there)
+    bounded: tuple = ()
+
     def sweep(self, dt, solver):
         self.update_coefficients()
-        return self.equation.sweep(dt=dt, solver=solver)
+        residual = self.equation.sweep(dt=dt, solver=solver)
+        for name in self.bounded:  # a Newton update may overshoot: d = 1.7 would make g(d) grow
+            var = self.variables[name]
+            var.setValue(np.clip(np.asarray(var.value), 0.0, 1.0))
+        return residual
 
     def get_state(self):
         return {name: np.array(var.value) for name, var in self.variables.items()}
@@ -200,7 +207,7 @@ class GasLiquidModel(Model):
         evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
             phi, mu, lambda f: (f, np.ones_like(f)), scale=Mr)
         potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma, source=self.h_phi))
-        self.equation = evolution & potential
+        self.equation = couple(evolution, potential, sparse=False)
         self.phi_g, self.mu_g = phi, mu
         self._start(mu)
 
@@ -260,7 +267,7 @@ class LiquidSolidModel(Model):
                      + self.coefficient(inflow))
         potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
                                  self.capillary(phi, p.Gamma2, source=self.h_phi))
-        self.equation = evolution & potential & self.damage.equation
+        self.equation = couple(evolution, potential, self.damage.equation, sparse=False)
         self._start(mu)
 
     def _homogeneous(self):
@@ -319,7 +326,7 @@ class RigidModel(Model):
                                            advection=domain.flow_velocity(speed)))
         capillary = -fp.DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
         potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
-        self.equation = evolution & potential
+        self.equation = couple(evolution, potential, sparse=False)
         self._start(mu)
 
     def _homogeneous(self):
@@ -371,6 +378,7 @@ class ThreePhaseModel(Model):
     evolved = ("phi_g", "phi", "d")
     fractions = ("phi_g", "phi")
     rate_limited = ("phi_g", "phi")
+    bounded = ("d",)
 
     def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None):
         super().__init__(domain, params, options)
@@ -405,7 +413,8 @@ class ThreePhaseModel(Model):
             newton = [(self.h[name][v], variables[v]) for v in ("phi_g", "phi", "d")]
             potentials.append(_mu_equation(mu, (newton, self.h_const[name]), gradients.terms[name]))
         self.damage = DamageEquation(self, phi, d)
-        self.equation = terms[0] & terms[1] & potentials[0] & potentials[1] & self.damage.equation
+        self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,
+                               sparse=self.options.get("sparse_assembly", True))
         self.update_coefficients()
         for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
             mu.setValue(self._homogeneous()[name][0] + gradients.values[name])

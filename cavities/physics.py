@@ -283,3 +283,17 @@ def evaluate_gradient_form(form, values, first, second):
     vals = dict(values, **{"1": 1.0})
     return (sum(c * vals[f] * second[g] for (f, g), c in L.items())
             + sum(c * first[f] * first[g] for (f, g), c in B.items()))
+
+
+def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, p):
+    """The pieces of the free energy (2.17) per unit *current* volume, dimensionless by E_mix:
+    mixing (2.20), elastic g(d) W^+ + W^- over J (2.22a), damage kappa_c (d^2/4 + L_d |d_X|^2)/J
+    (2.23) with d_X = J d_x, and interfacial (2.25).  ``dphi_g, dphi, dd`` are x-derivatives."""
+    J = jacobian(phi, p.phi0)
+    W = strain_energy(J, p.D, p.varsigma)
+    elastic = np.where(J > 1.0, degradation(d, p.Theta) * W, W) / J
+    damage = p.kappa_c * (0.25 * d**2 + p.L_d * (J * dd) ** 2) / J
+    dphi_l = dphi - dphi_g
+    interface = 0.5 * (p.Gamma1 * dphi_g**2 + p.Gamma2 * dphi_l**2 + p.Gamma3 * dphi_g * dphi_l)
+    return {"mixing": mixing_energy(phi_g, phi, p), "elastic": elastic, "damage": damage,
+            "interface": interface}

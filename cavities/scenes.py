@@ -69,7 +69,7 @@ _STEP_OPTIONS = {
     "dt_max": Option(None, Range(0.0, math.inf, open_lo=True), "largest time step"),
     "max_change": Option(None, Range(1e-6, 1.0), "largest change of a field per step"),
     "time_rtol": Option(None, Range(1e-6, 10.0),
-                        "local time error allowed, relative to the change per step (formation: 0.3)"),
+                        "local time error allowed, relative to the change per step (formation: 0.1)"),
 }
 
 
@@ -206,12 +206,14 @@ _register(Scene(
     equations="(2.36)-(2.45), (3.1)-(3.2)",
     preset="fig3_1",
     domain=lambda n, o: domains.Periodic1D(n),
-    options={"amplitude": Option(1e-3, Range(0.0, 0.5, open_lo=True), "max |nu| of the initial noise (3.1)"),
+    options={"amplitude": Option(1e-11, Range(0.0, 0.5, open_lo=True),
+                                "max |nu| of the initial noise (3.1); 1e-11 puts the separation at t ~ 0.005"),
              "modes": Option(100, Range(1, 10**5, integer=True), "number of sinusoids in the noise"),
              "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
              **_STEP_OPTIONS},
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0),
-    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.1, time_rtol=0.3, damping=True),
+    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.1, tol=1e-5,
+                           max_sweeps=10, hard_sweeps=7, damping=True),
     build=_build_formation,
 ))
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 import fipy as fp
+from fipy.terms.binaryTerm import _BinaryTerm
+from fipy.terms.term import Term as _Term
 from fipy.tools import numerix
 
 
@@ -245,3 +247,57 @@ class GradientPotentials:
                 self.U[name][v].setValue(U[v])
                 src = self.sources[name][v]
                 src.setValue(np.asarray(src.value) + S[v])
+
+
+class _SparseBinaryTerm(_BinaryTerm):
+    """FiPy's sum of two terms, assembled without the blocks that are zero.
+
+    When a coupled system is assembled, FiPy builds every term of every equation once
+    per coupled variable; a term that does not involve that variable returns a freshly
+    allocated zero matrix, which is then added.  With five unknowns that is four zero
+    matrices per term and sweep (about a quarter of a 1D sweep, measured in
+    benchmarks/sweep_cost.py).  Here a child term that involves neither ``var`` nor an
+    unassigned variable is skipped for ``var``; the assembled matrix and right-hand side
+    are the same (tested: identical sweeps)."""
+
+    def _buildAndAddMatrices(self, var, SparseMatrix, boundaryConditions=(), dt=None,
+                             transientGeomCoeff=None, diffusionGeomCoeff=None, buildExplicitIfOther=True):
+        if buildExplicitIfOther:  # explicit contributions of other variables are wanted: FiPy's way
+            return _BinaryTerm._buildAndAddMatrices(self, var, SparseMatrix, boundaryConditions, dt,
+                                                    transientGeomCoeff, diffusionGeomCoeff,
+                                                    buildExplicitIfOther)
+        matrix = self._getMatrix(SparseMatrix=SparseMatrix, mesh=var.mesh, var=var)
+        RHSvector = 0
+        for term in (self.term, self.other):
+            involved = term._vars
+            if all(v is not None for v in involved) and not any(v is var for v in involved):
+                continue
+            _, tmpMatrix, tmpRHSvector = term._buildAndAddMatrices(
+                var, SparseMatrix, boundaryConditions=boundaryConditions, dt=dt,
+                transientGeomCoeff=transientGeomCoeff, diffusionGeomCoeff=diffusionGeomCoeff,
+                buildExplicitIfOther=buildExplicitIfOther)
+            matrix += tmpMatrix
+            RHSvector += tmpRHSvector
+            term._buildCache(tmpMatrix, tmpRHSvector)
+        return (var, matrix, RHSvector)
+
+
+def couple(*equations, sparse=True):
+    """``eq_1 & eq_2 & ...``; with ``sparse`` every sum inside is assembled as a
+    :class:`_SparseBinaryTerm` (same matrices, fewer zero blocks)."""
+    coupled = equations[0]
+    for eq in equations[1:]:
+        coupled = coupled & eq
+    if sparse:
+        stack, seen = [coupled], set()
+        while stack:
+            node = stack.pop()
+            if id(node) in seen:
+                continue
+            seen.add(id(node))
+            if type(node) is _BinaryTerm:
+                node.__class__ = _SparseBinaryTerm
+            stack.extend(getattr(node, "_uncoupledTerms", ()))
+            stack.extend(t for t in (getattr(node, "term", None), getattr(node, "other", None))
+                         if isinstance(t, _Term))
+    return coupled

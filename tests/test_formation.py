@@ -1,11 +1,15 @@
 """The formation scene (full model (2.36)-(2.45), §3.1) against the linear stability
 analysis, conservation and admissibility."""
+import json
+import os
+
 import numpy as np
 import pytest
 
 from cavities import domains, models, scenes
 from cavities.analysis import stability
 from cavities.parameters import ParameterError, preset
+from cavities.results import Result
 from cavities.stepper import Stepper, StepperOptions
 
 
@@ -51,20 +55,48 @@ def test_single_mode_grows_at_the_lsa_rate(n):
     assert s_obs == pytest.approx(s_lsa, rel=1e-5)  # measured ~1e-8: eps = 1e-7 keeps it linear
 
 
-def test_formation_conserves_and_stays_admissible_and_separates():
-    """A short coarse run through the nonlinear stage: gas and solid conserved to round-off,
-    all three fractions within (0, 1), and gas-rich, solid-poor regions form."""
-    from cavities import runner
-    r = runner.run("formation", cells=100, t_end=3e-3, set_values={"amplitude": 1e-4},
-                   times=(0.0, 3e-3), progress=False)
+@pytest.fixture(scope="module")
+def quick_fig3_1(tmp_path_factory):
+    from cavities import figures
+    out = tmp_path_factory.mktemp("fig3_1")
+    figures.make("fig3_1", str(out), quick=True, progress=False)
+    summary = json.load(open(os.path.join(out, "quick", "fig3_1.json")))
+    result = Result.load(os.path.join(out, "quick", "data", "fig3_1", "formation"))
+    return summary, result
+
+
+def test_formation_conserves_and_stays_admissible_and_separates(quick_fig3_1):
+    """Through the nonlinear stage: gas and solid conserved to round-off, the three
+    fractions within (0, 1), and open (solid-free) cavities in a compressed packing."""
+    summary, r = quick_fig3_1
     gas = [t["gas"] for t in r.meta["totals"]]
     solid = [t["solid"] for t in r.meta["totals"]]
     assert np.ptp(gas) < 1e-12 and np.ptp(solid) < 1e-12
-    phi_g, phi = r["phi_g"][-1], r["phi"][-1]
-    for f in (phi_g, phi - phi_g, 1 - phi):
-        assert f.min() > 0 and f.max() < 1
-    assert phi_g.max() > 0.9 and (1 - phi).min() < 0.05   # open, solid-free cavities
-    assert (1 - phi).max() > 0.6                           # compressed packing around them
+    for i in range(len(r.t)):
+        phi_g, phi = r["phi_g"][i], r["phi"][i]
+        for f in (phi_g, phi - phi_g, 1 - phi):
+            assert f.min() > 0 and f.max() < 1
+        assert r["d"][i].min() >= 0 and r["d"][i].max() <= 1
+    last = summary["snapshots"][-1]
+    assert summary["snapshots"][0]["state"] == "uniform" and last["state"] == "cavities"
+    assert last["max_phi_g"] > 0.95 and last["min_phi_s"] < 0.01
+    assert last["packing_phi_s"] > 0.6 and last["packing_phi_s_spread"] < 0.05
+
+
+def test_quick_fig3_1_matches_reference(quick_fig3_1):
+    """Regression against tests/reference/fig3_1_quick.json.  The run is deterministic
+    (seeded noise, LU); the instability amplifies round-off differences only in proportion,
+    so a different BLAS keeps counts and moves sizes and fractions by far less than the
+    1e-2 allowed (a cavity is 2-3 cells, 0.04-0.06, wide here)."""
+    summary, _ = quick_fig3_1
+    ref = json.load(open(os.path.join(os.path.dirname(__file__), "reference", "fig3_1_quick.json")))
+    for got, want in zip(summary["snapshots"], ref["snapshots"]):
+        assert got["t"] == pytest.approx(want["t"])
+        assert got["state"] == want["state"] and got["count"] == want["count"]
+        np.testing.assert_allclose(sorted(got["sizes"]), sorted(want["sizes"]), atol=1e-2)
+        assert got["max_phi_g"] == pytest.approx(want["max_phi_g"], abs=1e-2)
+        if want["state"] == "cavities":
+            assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=1e-2)
 
 
 def test_noise_is_periodic_zero_mean_and_mesh_independent():
@@ -88,8 +120,24 @@ def test_formation_rejects_bad_input_before_work():
         scenes.setup("formation", set_values={"modes": 0})
 
 
-if __name__ == "__main__":  # numbers for the notes
+def _notes():  # numbers for the notes: python -c "import tests.test_formation as t; t._notes()"
     p, _ = preset("fig3_1")
     for n in (4, 10, 20):
         s_grid = np.max(np.linalg.eigvals(stability.linear_operator(2 * np.pi * n, p, dx=1 / 64)).real)
         print(n, _mode_growth(p, n, 64, 0.05 / abs(s_grid), 20))
+
+
+def test_sparse_assembly_gives_identical_sweeps(scene="formation"):
+    """terms.couple(sparse=True) skips only zero blocks: the sweeps are bit-for-bit FiPy's.
+    (Used by the three-phase model only; on the two-equation models it is not yet correct.)"""
+    from cavities.stepper import default_solver
+    states = []
+    for sparse in (False, True):
+        sc, p, o, cells, _, _ = scenes.setup(scene, cells=40)
+        model = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
+        model.update_old()
+        for _ in range(3):
+            model.sweep(1e-5, default_solver())
+        states.append(model.get_state())
+    for k in states[0]:
+        np.testing.assert_array_equal(states[0][k], states[1][k])

@@ -1,0 +1,136 @@
+"""Diagnostics of a three-phase field (thesis §3.1): gas-rich regions and their kind,
+sizes, the compressed packing around them, stresses, energies and conservation.
+
+Thresholds (documented in docs/numerics.md, section "Formation diagnostics"):
+
+* **uniform**: max phi_g - min phi_g < ``uniform_spread`` (0.02): no phase separation.
+* **gas-rich region**: a connected run of cells (periodic wrap-around when the domain is
+  periodic) where phi_g exceeds the midpoint of its range, (min + max)/2; its size
+  Delta_g is the distance between the two interpolated crossings of that level.
+* **cavity** (solid-free) if the smallest solid fraction inside the region is below
+  ``solid_free`` (0.1) times the mean solid fraction; otherwise **pore-bubble**.
+* the **packing** is every cell outside the regions, widened by ``margin`` cells on each
+  side (excludes the diffuse interfaces); we report the mean and spread of phi_s there.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List
+
+import numpy as np
+
+from .. import physics
+
+
+@dataclass
+class Region:
+    kind: str          # "cavity" or "pore-bubble"
+    start: float       # left crossing (x)
+    size: float        # Delta_g
+    phi_g_max: float
+    phi_s_min: float
+
+
+@dataclass
+class FieldDiagnostics:
+    state: str                      # "cavities", "pore-bubbles", "mixed" or "uniform"
+    regions: List[Region] = field(default_factory=list)
+    packing_phi_s: float = float("nan")
+    packing_phi_s_spread: float = float("nan")
+    max_abs_stress_in_cavities: float = float("nan")
+    energies: Dict[str, float] = field(default_factory=dict)
+    gas: float = float("nan")
+    solid: float = float("nan")
+
+    @property
+    def sizes(self):
+        return [r.size for r in self.regions]
+
+    def as_dict(self):
+        out = asdict(self)
+        out["count"] = len(self.regions)
+        out["sizes"] = self.sizes
+        return out
+
+
+def _runs(mask, periodic):
+    """(start, stop) index pairs of the True runs of ``mask``; stop exclusive, may wrap."""
+    n = len(mask)
+    if mask.all():
+        return [(0, n)]
+    if not mask.any():
+        return []
+    shift = int(np.argmin(mask)) if periodic else 0  # start the scan at a False cell
+    m = np.roll(mask, -shift) if periodic else mask
+    edges = np.diff(np.concatenate([[0], m.astype(int), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return [((a + shift) % n, (b + shift) % n or n) for a, b in zip(starts, stops)]
+
+
+def _crossing(x, f, i, j, level, length):
+    """x where f crosses ``level`` between neighbouring cells i and j (linear
+    interpolation; j may lie across the periodic seam)."""
+    t = (level - f[i]) / (f[j] - f[i])
+    return x[i] + t * ((x[j] - x[i]) % length)
+
+
+def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid_free=0.1, margin=3):
+    """Classify the gas distribution of one snapshot (``fields``: phi_g, phi, d, sigma)."""
+    phi_g, phi, d = (np.asarray(fields[k], float) for k in ("phi_g", "phi", "d"))
+    sigma = np.asarray(fields.get("sigma", physics.effective_stress(phi, d, p)), float)
+    phi_s = 1.0 - phi
+    n = len(x)
+    dx = np.full(n, length / n) if periodic else np.gradient(x)
+    energies = _energies(x, phi_g, phi, d, p, length, periodic)
+    out = FieldDiagnostics(state="uniform", energies=energies,
+                           gas=float(np.sum(phi_g * dx)), solid=float(np.sum(phi_s * dx)))
+    if np.ptp(phi_g) < uniform_spread:
+        return out
+    level = 0.5 * (phi_g.min() + phi_g.max())
+    mask = phi_g > level
+    outside = ~mask
+    mean_s = float(np.sum(phi_s * dx) / np.sum(dx))
+    stresses = []
+    for a, b in _runs(mask, periodic):
+        idx = np.arange(a, b if b > a else b + n) % n
+        left, right = (idx[0] - 1) % n, (idx[-1] + 1) % n
+        if not periodic and (a == 0 or b == n):  # a region touching a wall: measure from the wall
+            x_left = 0.0 if a == 0 else _crossing(x, phi_g, left, idx[0], level, length)
+            x_right = length if b == n else _crossing(x, phi_g, idx[-1], right, level, length)
+        else:
+            x_left = _crossing(x, phi_g, left, idx[0], level, length)
+            x_right = _crossing(x, phi_g, idx[-1], right, level, length)
+        s_min = float(phi_s[idx].min())
+        kind = "cavity" if s_min < solid_free * mean_s else "pore-bubble"
+        size = (x_right - x_left) % length if len(idx) < n else length
+        out.regions.append(Region(kind, float(x_left % length), float(size),
+                                  float(phi_g[idx].max()), s_min))
+        if kind == "cavity":
+            core = idx[phi_s[idx] < solid_free * mean_s]
+            stresses.append(float(np.abs(sigma[core]).max()))
+        for k in range(1, margin + 1):
+            outside[(idx[0] - k) % n] = False
+            outside[(idx[-1] + k) % n] = False
+    kinds = {r.kind for r in out.regions}
+    out.state = "cavities" if kinds == {"cavity"} else "pore-bubbles" if kinds == {"pore-bubble"} else "mixed"
+    if outside.any():
+        out.packing_phi_s = float(np.mean(phi_s[outside]))
+        out.packing_phi_s_spread = float(np.ptp(phi_s[outside]))
+    if stresses:
+        out.max_abs_stress_in_cavities = max(stresses)
+    return out
+
+
+def _energies(x, phi_g, phi, d, p, length, periodic):
+    n = len(x)
+    if periodic:
+        h = length / n
+        grad = lambda f: (np.roll(f, -1) - np.roll(f, 1)) / (2 * h)
+        w = np.full(n, h)
+    else:
+        grad = lambda f: np.gradient(f, x)
+        w = np.gradient(x)
+    dens = physics.free_energy_densities(phi_g, phi, d, grad(phi_g), grad(phi), grad(d), p)
+    out = {k: float(np.sum(v * w)) for k, v in dens.items()}
+    out["total"] = sum(out.values())
+    return out
