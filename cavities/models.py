@@ -207,7 +207,8 @@ class GasLiquidModel(Model):
         evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
             phi, mu, lambda f: (f, np.ones_like(f)), scale=Mr)
         potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma, source=self.h_phi))
-        self.equation = couple(evolution, potential, sparse=False)
+        self.equation = couple(evolution, potential, variables=(phi, mu),
+                               sparse=self.options.get("sparse_assembly", True))
         self.phi_g, self.mu_g = phi, mu
         self._start(mu)
 
@@ -267,7 +268,8 @@ class LiquidSolidModel(Model):
                      + self.coefficient(inflow))
         potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
                                  self.capillary(phi, p.Gamma2, source=self.h_phi))
-        self.equation = couple(evolution, potential, self.damage.equation, sparse=False)
+        self.equation = couple(evolution, potential, self.damage.equation, variables=(phi, mu, d),
+                               sparse=self.options.get("sparse_assembly", True))
         self._start(mu)
 
     def _homogeneous(self):
@@ -326,7 +328,8 @@ class RigidModel(Model):
                                            advection=domain.flow_velocity(speed)))
         capillary = -fp.DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
         potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
-        self.equation = couple(evolution, potential, sparse=False)
+        self.equation = couple(evolution, potential, variables=(S, mu),
+                               sparse=self.options.get("sparse_assembly", True))
         self._start(mu)
 
     def _homogeneous(self):
@@ -414,6 +417,7 @@ class ThreePhaseModel(Model):
             potentials.append(_mu_equation(mu, (newton, self.h_const[name]), gradients.terms[name]))
         self.damage = DamageEquation(self, phi, d)
         self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,
+                               variables=(phi_g, phi, mu_g, mu_l, d),
                                sparse=self.options.get("sparse_assembly", True))
         self.update_coefficients()
         for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):

@@ -282,12 +282,24 @@ class _SparseBinaryTerm(_BinaryTerm):
         return (var, matrix, RHSvector)
 
 
-def couple(*equations, sparse=True):
-    """``eq_1 & eq_2 & ...``; with ``sparse`` every sum inside is assembled as a
-    :class:`_SparseBinaryTerm` (same matrices, fewer zero blocks)."""
+def couple(*equations, variables, sparse=True):
+    """``eq_1 & eq_2 & ...`` solved for ``variables`` (in the same order: variable i
+    is the diagonal block of equation i).
+
+    FiPy pairs an equation without a TransientTerm or a DiffusionTerm in a free
+    variable with one taken from a ``set`` of variables, whose order depends on memory
+    addresses: the block order, hence the LU's rounding, then changed from one process
+    to the next, and runs that cross thresholds (sweep counts, accepted steps) were not
+    reproducible.  Fixing the order makes them bit-for-bit reproducible.
+
+    With ``sparse`` every sum inside is assembled as a :class:`_SparseBinaryTerm` (same
+    matrices, fewer zero blocks)."""
+    if len(variables) != len(equations):
+        raise ValueError("one variable per equation")
     coupled = equations[0]
     for eq in equations[1:]:
         coupled = coupled & eq
+    coupled._internalVars = list(variables)
     if sparse:
         stack, seen = [coupled], set()
         while stack:

@@ -127,9 +127,9 @@ def _notes():  # numbers for the notes: python -c "import tests.test_formation a
         print(n, _mode_growth(p, n, 64, 0.05 / abs(s_grid), 20))
 
 
-def test_sparse_assembly_gives_identical_sweeps(scene="formation"):
-    """terms.couple(sparse=True) skips only zero blocks: the sweeps are bit-for-bit FiPy's.
-    (Used by the three-phase model only; on the two-equation models it is not yet correct.)"""
+@pytest.mark.parametrize("scene", ["formation", "liquid-solid", "gas-liquid", "rigid-imbibition"])
+def test_sparse_assembly_gives_identical_sweeps(scene):
+    """terms.couple(sparse=True) skips only zero blocks: the sweeps are bit-for-bit FiPy's."""
     from cavities.stepper import default_solver
     states = []
     for sparse in (False, True):
@@ -137,7 +137,22 @@ def test_sparse_assembly_gives_identical_sweeps(scene="formation"):
         model = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
         model.update_old()
         for _ in range(3):
-            model.sweep(1e-5, default_solver())
+            model.sweep(1e-7, default_solver())
         states.append(model.get_state())
     for k in states[0]:
         np.testing.assert_array_equal(states[0][k], states[1][k])
+
+
+def test_runs_are_reproducible_across_processes():
+    """The coupled block order is fixed (terms.couple), so two processes give the same bits."""
+    import subprocess
+    import sys
+    code = ("import hashlib, numpy as np; from cavities import scenes, stepper;"
+            "sc, p, o, n, _, _ = scenes.setup('formation', cells=32, set_values={'amplitude': 1e-3});"
+            "m = sc.build(sc, sc.domain(n, o), p, o); m.update_old();"
+            "[m.sweep(1e-5, stepper.default_solver()) for _ in range(3)]; s = m.get_state();"
+            "print(hashlib.md5(b''.join(np.ascontiguousarray(s[k]).tobytes() for k in sorted(s))).hexdigest())")
+    root = os.path.join(os.path.dirname(__file__), "..")
+    digests = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root,
+                              env=dict(os.environ, PYTHONHASHSEED=str(seed))).stdout for seed in (1, 2, 3)}
+    assert len(digests) == 1 and len(digests.pop()) == 33

@@ -9,8 +9,8 @@ Thresholds (documented in docs/numerics.md, section "Formation diagnostics"):
   Delta_g is the distance between the two interpolated crossings of that level.
 * **cavity** (solid-free) if the smallest solid fraction inside the region is below
   ``solid_free`` (0.1) times the mean solid fraction; otherwise **pore-bubble**.
-* the **packing** is every cell outside the regions, widened by ``margin`` cells on each
-  side (excludes the diffuse interfaces); we report the mean and spread of phi_s there.
+* the **packing** is every cell outside the regions less a margin of ``2 sqrt(max Gamma_i)``
+  (two interface widths) on each side; we report the mean and spread of phi_s there.
 """
 from __future__ import annotations
 
@@ -74,13 +74,15 @@ def _crossing(x, f, i, j, level, length):
     return x[i] + t * ((x[j] - x[i]) % length)
 
 
-def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid_free=0.1, margin=3):
+def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid_free=0.1, margin=None):
     """Classify the gas distribution of one snapshot (``fields``: phi_g, phi, d, sigma)."""
     phi_g, phi, d = (np.asarray(fields[k], float) for k in ("phi_g", "phi", "d"))
     sigma = np.asarray(fields.get("sigma", physics.effective_stress(phi, d, p)), float)
     phi_s = 1.0 - phi
     n = len(x)
     dx = np.full(n, length / n) if periodic else np.gradient(x)
+    if margin is None:  # cells within two interface widths of a region belong to its interface
+        margin = int(np.ceil(2.0 * np.sqrt(max(p.Gamma1, p.Gamma2, p.Gamma3)) / np.min(dx)))
     energies = _energies(x, phi_g, phi, d, p, length, periodic)
     out = FieldDiagnostics(state="uniform", energies=energies,
                            gas=float(np.sum(phi_g * dx)), solid=float(np.sum(phi_s * dx)))
