@@ -1,6 +1,9 @@
 """Cost of one Newton sweep (matrix assembly + LU solve) per scene and resolution.
 
-    python benchmarks/sweep_cost.py [--cells 100,500,1000,2000] [--repeat 10]
+    python benchmarks/sweep_cost.py [--cells 100,500,1000,2000] [--repeat 10] [--stock]
+
+``--stock`` adds a row per scene with FiPy's own coupled assembly (``sparse_assembly``
+off: every term built once per coupled variable) for comparison.
 """
 import argparse
 import os
@@ -15,6 +18,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--cells", default="100,500,1000,2000")
     ap.add_argument("--repeat", type=int, default=10)
+    ap.add_argument("--stock", action="store_true", help="also time FiPy's stock coupled assembly")
     args = ap.parse_args()
     from cavities.cli import _import_fipy_cleanly
     _import_fipy_cleanly()
@@ -23,11 +27,11 @@ def main():
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
     print("|---|---|" + "---|" * len(args.cells.split(",")))
-    for name in scenes.SCENES:
+    for name, sparse in ((s, sp) for s in scenes.SCENES for sp in ((True, False) if args.stock else (True,))):
         row = []
         for n in (int(c) for c in args.cells.split(",")):
             sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
-            m = sc.build(sc, sc.domain(cells, o), p, o)
+            m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
             solver = default_solver()
             m.update_old()
             m.sweep(1e-7, solver)
@@ -35,7 +39,8 @@ def main():
             for _ in range(args.repeat):
                 m.sweep(1e-7, solver)
             row.append(f"{1e3 * (time.perf_counter() - t0) / args.repeat:.1f}")
-        print(f"| {name} | {', '.join(m.variables)} | " + " | ".join(row) + " |", flush=True)
+        label = name if sparse else f"{name} (stock assembly)"
+        print(f"| {label} | {', '.join(m.variables)} | " + " | ".join(row) + " |", flush=True)
 
 
 if __name__ == "__main__":
