@@ -181,7 +181,11 @@ class Stepper:
         for sweep in range(1, o.max_sweeps + 1):
             before = m.get_state() if o.damping else None
             residual = float(m.sweep(dt, self.solver))
-            damped = o.damping and self._damp(before)
+            if o.damping:
+                damped = self._damp(before)
+            else:
+                m.check_admissible()
+                damped = False
             new = m.evolved_values()
             change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
             prev = new
