@@ -156,7 +156,7 @@ def chapter_main(fig_ids, description, argv=None):
     args = ap.parse_args(argv)
     for fig_id in args.only or fig_ids:
         if fig_id not in fig_ids:
-            raise ParameterError(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
+            ap.error(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
     total = time.perf_counter()
     for fig_id in args.only or fig_ids:
         t0 = time.perf_counter()

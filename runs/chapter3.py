@@ -1,4 +1,4 @@
-"""Regenerate the computed figures of thesis Chapter 3 (Figs 3.3, 3.4 (linear stability curve), 3.6, 3.7, 3.8).
+"""Regenerate the computed figures of thesis Chapter 3 (Figs 3.1, 3.3, 3.4 (linear stability curve), 3.6, 3.7, 3.8).
 
     python runs/chapter3.py            # default resolution, into figures/
     python runs/chapter3.py --quick    # low-resolution preview, into figures/quick/
@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from cavities.cli import _import_fipy_cleanly  # noqa: E402
 
-CHAPTER3 = ('fig3_3', 'fig3_4_lsa', 'fig3_6', 'fig3_7', 'fig3_8')
+CHAPTER3 = ('fig3_1', 'fig3_3', 'fig3_4_lsa', 'fig3_6', 'fig3_7', 'fig3_8')
 
 if __name__ == "__main__":
     _import_fipy_cleanly()
