@@ -152,7 +152,10 @@ def test_interrupt_keeps_finished_cases_and_resumes(tmp_path):
     the finished cases stay, and the next sweep runs only the others."""
     out = str(tmp_path / "sweep")
     script = textwrap.dedent(f"""
-        import sys
+        import signal, sys
+        # a shell that starts jobs in the background makes them ignore SIGINT; Ctrl-C in a
+        # terminal is what we mean, so restore Python's handler
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         sys.path.insert(0, {REPO!r})
         from cavities.figures import Case
         from cavities.sweep import run_sweep
