@@ -30,6 +30,12 @@ def _check(summary, ref):
         assert all(np.diff(summary["rms"]) > 0)  # RMS falls as Gamma2 falls
     if "front" in ref:
         np.testing.assert_allclose(summary["front"], ref["front"], atol=1e-3)
+    if "snapshots" in ref:  # Fig 3.1: same states, counts and (to 1e-2) sizes and packing fraction
+        for got, want in zip(summary["snapshots"], ref["snapshots"]):
+            assert got["state"] == want["state"] and got["count"] == want["count"]
+            np.testing.assert_allclose(sorted(got["sizes"]), sorted(want["sizes"]), atol=1e-2)
+            if want["state"] == "cavities":
+                assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=1e-2)
 
 
 @pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])
@@ -46,7 +52,7 @@ def test_quick_figure_matches_reference(fig_id, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])
+@pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6", "fig3_1"])
 def test_full_figure_matches_published_data(fig_id, tmp_path):
     figures.make(fig_id, str(tmp_path), quick=False, progress=False)
     summary = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
