@@ -128,29 +128,36 @@ def replot(fig_id, base, results=None, quick=False):
     os.makedirs(base, exist_ok=True)
     png = os.path.join(base, f"{fig_id}.png")
     if isinstance(fig, AnalyticFigure):
-        arrays, meta = load_data(os.path.join(base, "data", fig_id))
-        summary = fig.plot(arrays, meta, png)
-        with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
-            json.dump(_jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
-        return png
-    if results is None:
-        results = {c.name: Result.load(os.path.join(base, "data", fig_id, c.name))
-                   for c in fig.cases(quick)}
-    os.makedirs(base, exist_ok=True)
-    png = os.path.join(base, f"{fig_id}.png")
-    summary = fig.plot(results, png)
+        summary = fig.plot(*load_data(os.path.join(base, "data", fig_id)), png)
+    else:
+        if results is None:
+            results = {c.name: Result.load(os.path.join(base, "data", fig_id, c.name))
+                       for c in fig.cases(quick)}
+        summary = fig.plot(results, png)
     with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
         json.dump(_jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
     return png
 
 
-def chapter_main(fig_ids, description, argv=None):
-    """The body of ``runs/chapterN.py``: make each figure (``--quick``, ``--out``, ``--quiet``)."""
+#: the computed figures of each chapter, in the order ``runs/chapterN.py`` makes them
+CHAPTERS = {
+    2: ("fig2_2", "fig2_4", "fig2_5", "fig2_6"),
+    3: ("fig3_1", "fig3_3", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
+    4: ("fig4_5", "fig4_6", "fig4_9"),
+    5: ("fig5_6", "fig5_7", "fig5_8", "fig5_9"),
+}
+
+
+def chapter_main(chapter, argv=None, out="figures"):
+    """The body of ``runs/chapterN.py``: make each figure of the chapter
+    (``--quick``, ``--out``, ``--quiet``, ``--only``)."""
     import argparse
     import time
-    ap = argparse.ArgumentParser(description=description)
+    fig_ids = CHAPTERS[chapter]
+    ap = argparse.ArgumentParser(
+        description=f"Regenerate the computed figures of thesis Chapter {chapter}: {', '.join(fig_ids)}.")
     ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
-    ap.add_argument("--out", default="figures")
+    ap.add_argument("--out", default=out)
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--only", nargs="*", metavar="ID", help="only these figures")
     args = ap.parse_args(argv)

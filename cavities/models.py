@@ -254,7 +254,6 @@ class LiquidSolidModel(Model):
         d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
         d = self.cell_variable("d", d0)
         self.phi, self.mu, self.d = phi, mu, d
-        m = self.mesh
         # potential equation coefficients
         self.h_phi, self.h_d, self.h_const = self.coefficient(), self.coefficient(), self.coefficient()
         self.damage = DamageEquation(self, phi, d)
@@ -281,7 +280,6 @@ class LiquidSolidModel(Model):
         return s + self.mixing * Pi, ds_dphi + self.mixing * dPi, ds_dd
 
     def _update_homogeneous(self):
-        p = self.params
         phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
         h, h_phi, h_d = self._homogeneous()
         self.h_phi.setValue(h_phi)

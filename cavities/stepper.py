@@ -121,9 +121,8 @@ class Stepper:
     def _predict(self, dt):
         """Linear extrapolation of the last step (the first Newton iterate); returns it."""
         m = self.model
-        state0, dt_prev = self._previous
         now = m.get_state()
-        guess = {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
+        guess = self._extrapolate(dt, now)
         m.set_state(guess, old=False)
         try:
             m.check_admissible()
@@ -153,9 +152,9 @@ class Stepper:
                 continue
         raise first
 
-    def _extrapolate(self, dt):
+    def _extrapolate(self, dt, now=None):
         state0, dt_prev = self._previous
-        now = self.model.get_state()
+        now = self.model.get_state() if now is None else now
         return {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
 
     def _time_error(self, dt, start, new, guess):

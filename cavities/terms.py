@@ -195,8 +195,10 @@ class GradientPotentials:
         mesh = next(iter(self.unknowns.values())).mesh
         names = list(self.unknowns)
         self._lap = {g: self.unknowns[g].faceGrad.divergence for g in names}
+        # div(f_f grad g) only for the pairs of the B forms (B is symmetric: one order each)
+        pairs = {key for _, B in self.forms.values() for key in B}
         self._div = {(f, g): (self.unknowns[f].arithmeticFaceValue * self.unknowns[g].faceGrad).divergence
-                     for f in names for g in names}
+                     for f, g in pairs}
         self.D, self.U, self.R, self.terms, self.values = {}, {}, {}, {}, {}
         self._flux = {name: face_variable(mesh, rank=1) for name in self.forms}
         self._flux_div = {name: f.divergence for name, f in self._flux.items()}

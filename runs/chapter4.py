@@ -8,6 +8,7 @@ Each simulation case is cached under figures/data/ (or figures/quick/data/) and
 reused; delete a case's folder to recompute it.  ``cavities replot ID`` re-plots
 a figure from its saved data alone.
 """
+
 import os
 import sys
 
@@ -15,11 +16,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from cavities.cli import _import_fipy_cleanly  # noqa: E402
 
-CHAPTER4 = ('fig4_5', 'fig4_6', 'fig4_9')
-
 if __name__ == "__main__":
     _import_fipy_cleanly()
     from cavities import figures
-    figures.chapter_main(CHAPTER4, __doc__.splitlines()[0],
-                         sys.argv[1:] + ["--out", os.path.join(os.path.dirname(__file__), "..", "figures")]
-                         if "--out" not in sys.argv else sys.argv[1:])
+    figures.chapter_main(4, out=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "figures"))

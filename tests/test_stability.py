@@ -1,16 +1,16 @@
 """Linear stability analysis (thesis §3.2, Appendix C): cavities.analysis.stability."""
 import json
 import math
-import os
 
 import numpy as np
 import pytest
 
-from cavities import figures, physics
+from figure_regression import quick_figure_against_reference
+
+from cavities import physics
 from cavities.analysis import stability as st
 from cavities.parameters import ParameterError, preset
 
-HERE = os.path.dirname(__file__)
 FIG31, _ = preset("fig3_1")
 FIG32, _ = preset("fig3_2")
 
@@ -217,32 +217,10 @@ def test_invalid_input_raises_parameter_error(call, name):
 # location is only determined to ~sqrt(round-off) ~ 1e-8 where the curve is flat, so we
 # compare to 1e-6 relative, far below the differences the figures show (the spinodals of
 # neighbouring chi_gs differ by ~0.05 in S0 and ~30 % in D_min).
-def _compare(summary, ref, path=""):
-    if isinstance(ref, dict):
-        for k, v in ref.items():
-            if k not in ("figure", "caption"):
-                _compare(summary[k], v, f"{path}.{k}")
-    elif isinstance(ref, list):
-        assert len(summary) == len(ref), path
-        for a, b in zip(summary, ref):
-            _compare(a, b, path)
-    elif isinstance(ref, (int, float)) and not isinstance(ref, bool):
-        assert summary == pytest.approx(ref, rel=1e-6, abs=1e-12), path
-    else:
-        assert summary == ref, path
-
-
 @pytest.mark.parametrize("fig_id", ["fig3_3", "fig3_4_lsa"])
 def test_quick_figure_matches_reference(fig_id, tmp_path):
-    png = figures.make(fig_id, str(tmp_path), quick=True, progress=False)
-    assert os.path.getsize(png) > 10_000
-    summary = json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json")))
-    ref = json.load(open(os.path.join(HERE, "reference", f"{fig_id}_quick.json")))
-    _compare(summary, ref)
-    meta = json.load(open(os.path.join(tmp_path, "quick", "data", fig_id, "data.json")))
+    meta = quick_figure_against_reference(fig_id, tmp_path, rel=1e-6)
     assert meta["notes"] and meta["parameters"]["chi_gsl"] == 0.0
-    figures.replot(fig_id, os.path.join(tmp_path, "quick"), quick=True)
-    assert json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json"))) == summary
 
 
 def test_fig3_4_curve_follows_the_thesis_trend():

@@ -1,15 +1,13 @@
 """Toy models of cavity collapse (thesis §4.3.1, §5.3, Appendix F)."""
-import json
-import os
 
 import numpy as np
 import pytest
 
-from cavities import figures
+from figure_regression import quick_figure_against_reference
+
 from cavities.analysis import toy
 from cavities.parameters import ParameterError
 
-HERE = os.path.dirname(__file__)
 FIG4_9 = dict(M=3.0, p_ce=0.55, delta_g0=0.2, phi0=0.5)
 CASES = [FIG4_9, dict(M=2.0, p_ce=1.5, delta_g0=0.2, phi0=0.5),
          dict(M=20.0, p_ce=0.3, delta_g0=0.1, phi0=0.37)]
@@ -204,30 +202,7 @@ def test_settings_defaults_are_fig4_9():
 # The figure data are closed forms or brentq roots with xtol ~ 1e-14 on fixed grids that
 # contain the sampled points, so the numbers are reproducible to ~1e-12; 1e-9 leaves
 # room for libm/BLAS differences while being far below any visible change.
-def _compare(summary, ref, path=""):
-    if isinstance(ref, dict):
-        for k, v in ref.items():
-            if k in ("figure", "caption"):
-                continue
-            _compare(summary[k], v, f"{path}.{k}")
-    elif isinstance(ref, list):
-        assert len(summary) == len(ref), path
-        for a, b in zip(summary, ref):
-            _compare(a, b, path)
-    elif isinstance(ref, (int, float)) and not isinstance(ref, bool):
-        assert summary == pytest.approx(ref, rel=1e-9, abs=1e-12), path
-    else:
-        assert summary == ref, path
-
-
 @pytest.mark.parametrize("fig_id", ["fig4_9", "fig5_6", "fig5_7", "fig5_8", "fig5_9"])
 def test_quick_figure_matches_reference(fig_id, tmp_path):
-    png = figures.make(fig_id, str(tmp_path), quick=True, progress=False)
-    assert os.path.getsize(png) > 10_000
-    summary = json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json")))
-    ref = json.load(open(os.path.join(HERE, "reference", f"{fig_id}_quick.json")))
-    _compare(summary, ref)
-    meta = json.load(open(os.path.join(tmp_path, "quick", "data", fig_id, "data.json")))
+    meta = quick_figure_against_reference(fig_id, tmp_path, rel=1e-9)
     assert meta["notes"]
-    figures.replot(fig_id, os.path.join(tmp_path, "quick"), quick=True)
-    assert json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json"))) == summary
