@@ -10,10 +10,16 @@ of the mesh.  What a model needs beyond the mesh is:
   normal flux through one side into a cell source (a finite-volume divergence).
 
 Periodic and bounded 1D domains are here; ``Grid2D``/``PeriodicGrid2D`` domains
-take the same interface.  The piston-mapped domain of thesis §4.1.1 extends
-:class:`Bounded1D` with a time-dependent map (a later issue).
+take the same interface.  The piston-mapped domain of thesis §4.1.1
+(:class:`PistonMapped1D`) extends :class:`Bounded1D` with a time-dependent map
+x = delta(t) + (1 - delta(t)) x* of a fixed mesh x* in [0, 1]; a model asks any
+domain for its :meth:`Domain.map_factors` each step (a fixed domain answers
+L* = 1 and no mapping velocity).
 """
 from __future__ import annotations
+
+import math
+from typing import NamedTuple
 
 import numpy as np
 import fipy as fp
@@ -83,6 +89,14 @@ class Domain:
         return {"kind": self.kind, "cells": int(self.ncells), "length": self.length,
                 "dim": int(self.dim)}
 
+    #: True for a domain whose mesh coordinates are mapped onto a moving physical domain
+    mapped = False
+
+    def map_factors(self, t, dt=0.0):
+        """(L*, L*_old, rate) of the step from t - dt to t: a fixed domain has L* = 1 and
+        no mapping velocity (see :meth:`PistonMapped1D.map_factors`)."""
+        return MapFactors(1.0, 1.0, 0.0)
+
 
 class Periodic1D(Domain):
     """x in [0, L) with periodic ends (thesis §2.2.1, §3.1)."""
@@ -148,4 +162,137 @@ class Bounded2D(Domain):
         super().__init__(mesh, length)
 
 
-DOMAINS = {cls.kind: cls for cls in (Periodic1D, Bounded1D, Periodic2D, Bounded2D)}
+class MapFactors(NamedTuple):
+    """What a model needs from a (possibly moving) domain for one step from t - dt to t."""
+
+    L: float        #: L* = 1 - delta at the new time (1 on a fixed domain)
+    L_old: float    #: L* at the start of the step
+    rate: float     #: (delta(t) - delta(t - dt))/dt, the piston speed over the step
+
+
+class PistonSchedule:
+    """A piecewise-linear piston position delta(t) through the knots (t_i, delta_i)
+    (thesis §4.1.1: delta = delta_dot t up to delta*; §4.2: hold and retraction).
+
+    Times must increase strictly from t_0 = 0 and 0 <= delta_i < 1; delta is held at
+    its last value after the last knot.  ``delta_dot(t)`` is the slope of the segment
+    that starts at or before t (right derivative at a knot; 0 after the last knot)."""
+
+    def __init__(self, knots):
+        knots = [(float(t), float(d)) for t, d in knots]
+        if not knots:
+            raise ParameterError("knots = [] is outside the allowed range: at least one (t, delta)")
+        check("knot time t_0", knots[0][0], Range(0.0, 0.0))
+        for i, (t, d) in enumerate(knots):
+            check(f"delta at knot {i}", d, Range(0.0, 1.0, open_hi=True))
+            if i:
+                check(f"time of knot {i}", t, Range(knots[i - 1][0], math.inf, open_lo=True))
+        self.knots = tuple(knots)
+        self._t = np.array([t for t, _ in knots])
+        self._d = np.array([d for _, d in knots])
+
+    @classmethod
+    def advance_hold_retract(cls, speed, delta_star, hold=0.0, retract_to=None):
+        """Advance at ``speed`` from 0 to ``delta_star``, hold for ``hold``, then (if
+        ``retract_to`` is given) retract at the same speed to ``retract_to`` < delta_star."""
+        check("piston_speed", speed, Range(0.0, math.inf, open_lo=True))
+        check("delta_star", delta_star, Range(0.0, 1.0, open_hi=True))
+        check("hold", hold, Range(0.0, math.inf))
+        clean = lambda t: float(f"{t:.12g}")  # 0.3/1e-4 -> 3000, not 2999.9999999999995
+        knots = [(0.0, 0.0)]
+        t = 0.0
+        if delta_star > 0:
+            t = clean(delta_star / speed)
+            knots.append((t, delta_star))
+        if hold > 0:
+            t = clean(t + hold)
+            knots.append((t, delta_star))
+        if retract_to is not None:
+            check("retract_to", retract_to, Range(0.0, delta_star, open_hi=True))
+            knots.append((clean(t + (delta_star - retract_to) / speed), retract_to))
+        return cls(knots)
+
+    @property
+    def t_end(self):
+        """The time of the last knot."""
+        return float(self._t[-1])
+
+    @property
+    def knot_times(self):
+        return tuple(float(t) for t in self._t)
+
+    def delta(self, t):
+        return float(np.interp(t, self._t, self._d))
+
+    def L_star(self, t):
+        """L* = 1 - delta(t), the physical length of the domain [delta, 1]."""
+        return 1.0 - self.delta(t)
+
+    def delta_dot(self, t):
+        i = int(np.searchsorted(self._t, t, side="right")) - 1
+        if i < 0 or i >= len(self._t) - 1:
+            return 0.0
+        return float((self._d[i + 1] - self._d[i]) / (self._t[i + 1] - self._t[i]))
+
+    def describe(self):
+        return {"knots": [list(k) for k in self.knots]}
+
+
+class PistonMapped1D(Bounded1D):
+    """The piston domain x in [delta(t), 1] of thesis §4.1.1 on a fixed mesh x* in [0, 1],
+    x* = (x - delta)/(1 - delta) (4.6): the piston at x* = 0, the fixed wall at x* = 1.
+
+    Every x-derivative is (1/L*) d/dx* (4.7a) and the time derivative at fixed x* picks
+    up the mapping advection (4.7b), whose face velocity is :meth:`mapping_velocity`."""
+
+    kind = "piston-mapped-1d"
+    mapped = True
+
+    def __init__(self, cells, schedule, refine=None):
+        if not isinstance(schedule, PistonSchedule):
+            raise ParameterError(f"schedule = {schedule!r} is not a PistonSchedule")
+        self.schedule = schedule
+        super().__init__(cells, 1.0, refine=refine)
+        self.x_faces = np.asarray(self.mesh.faceCenters[0])
+
+    def delta(self, t):
+        return self.schedule.delta(t)
+
+    def L_star(self, t):
+        return self.schedule.L_star(t)
+
+    def delta_dot(self, t):
+        return self.schedule.delta_dot(t)
+
+    def positions(self, t, x_star=None):
+        """Physical positions x = delta + (1 - delta) x* (cell centres by default)."""
+        x_star = self.x if x_star is None else np.asarray(x_star)
+        d = self.delta(t)
+        return d + (1.0 - d) * x_star
+
+    def map_factors(self, t, dt=0.0):
+        """(L*(t), L*(t - dt), rate) with rate the secant (delta(t) - delta(t - dt))/dt, so
+        that a step moves the piston by exactly delta(t) - delta(t - dt) (dt = 0: delta_dot(t))."""
+        if dt > 0:
+            d_new, d_old = self.delta(t), self.delta(t - dt)
+            return MapFactors(1.0 - d_new, 1.0 - d_old, (d_new - d_old) / dt)
+        d = self.delta(t)
+        return MapFactors(1.0 - d, 1.0 - d, self.delta_dot(t))
+
+    def mapping_velocity(self, L, rate):
+        """Face array of u = -(1 - x*) rate/L* e_x on interior faces (zero on both ends: the
+        piston face carries its whole flux as a boundary source), so that (4.7b) reads
+        d h/dt|_x = d h/dt|_x* + u dh/dx* = dh/dt|_x* + div(u h) - h rate/L*."""
+        value = np.zeros((1, self.mesh.numberOfFaces))
+        value[0] = -(1.0 - self.x_faces) * rate / L * self.interior_faces
+        return value
+
+    def integrate_physical(self, values, t):
+        """Integral over the physical domain [delta, 1]: L* times the x* integral."""
+        return self.L_star(t) * self.integrate(values)
+
+    def describe(self):
+        return dict(super().describe(), schedule=self.schedule.describe())
+
+
+DOMAINS = {cls.kind: cls for cls in (Periodic1D, Bounded1D, Periodic2D, Bounded2D, PistonMapped1D)}

@@ -16,7 +16,7 @@ from typing import Callable, Dict, List
 import numpy as np
 
 from .parameters import ParameterError, Parameters
-from .results import Result, _jsonable
+from .results import FINISHED, Result, _jsonable
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,7 @@ class Case:
     cells: int
     t_end: float = None
     times: tuple = None
+    preset: str = None  # None: the scene's own preset
 
 
 @dataclass(frozen=True)
@@ -73,11 +74,22 @@ def load_data(folder):
 
 
 def _matches(meta, case):
-    return (meta.get("scene") == case.scene and meta.get("cells") == case.cells
-            and meta.get("status") in ("complete", "steady")
-            and all(meta.get("parameters", {}).get(k, meta.get("options", {}).get(k)) == v
-                    for k, v in case.set_values.items())
-            and (case.t_end is None or meta.get("t_end") == case.t_end))
+    """A cached run is reused when its status is a finished one and its preset, scene
+    options (all of them, defaults included), the parameters the case sets, resolution,
+    end time and output times are what ``case`` resolves to now: a changed option default
+    is recomputed, not silently reused.  An option the cached run does not list is one
+    added later, whose default keeps the old behaviour."""
+    from .scenes import setup
+    if meta.get("scene") != case.scene or meta.get("status") not in FINISHED:
+        return False
+    scene, _, options, cells, t_end, times = setup(case.scene, case.preset, case.set_values,
+                                                   case.cells, case.t_end, case.times)
+    params, opts = meta.get("parameters", {}), meta.get("options", {})
+    return (meta.get("preset") == (case.preset or scene.preset)
+            and meta.get("cells") == cells and meta.get("t_end") == t_end
+            and meta.get("times") == list(times)
+            and all(opts.get(k, v) == v for k, v in _jsonable(options).items())
+            and all(params.get(k, opts.get(k)) == v for k, v in case.set_values.items()))
 
 
 def compute(fig, data_dir, quick=False, progress=True, executor=None):
@@ -130,9 +142,12 @@ def replot(fig_id, base, results=None, quick=False):
     if isinstance(fig, AnalyticFigure):
         summary = fig.plot(*load_data(os.path.join(base, "data", fig_id)), png)
     else:
-        if results is None:
-            results = {c.name: Result.load(os.path.join(base, "data", fig_id, c.name))
-                       for c in fig.cases(quick)}
+        if results is None:  # the cases on disk (a sweep may have run fewer realisations)
+            folder = os.path.join(base, "data", fig_id)
+            results = {c.name: Result.load(os.path.join(folder, c.name)) for c in fig.cases(quick)
+                       if os.path.exists(os.path.join(folder, c.name, "result.json"))}
+            if not results:
+                raise ParameterError(f"no saved runs of {fig_id!r} in {folder}; make the figure first")
         summary = fig.plot(results, png)
     with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
         json.dump(_jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
@@ -142,7 +157,7 @@ def replot(fig_id, base, results=None, quick=False):
 #: the computed figures of each chapter, in the order ``runs/chapterN.py`` makes them
 CHAPTERS = {
     2: ("fig2_2", "fig2_4", "fig2_5", "fig2_6"),
-    3: ("fig3_1", "fig3_3", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
+    3: ("fig3_1", "fig3_2", "fig3_3", "fig3_4", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
     4: ("fig4_5", "fig4_6", "fig4_9"),
     5: ("fig5_6", "fig5_7", "fig5_8", "fig5_9"),
 }
@@ -347,6 +362,167 @@ def _plot_3_1(results, png):
             "cells": r.meta["cells"], "stats": r.meta["stats"], "wall_time": r.meta["wall_time"]}
 
 
+# -- Fig 3.2 --------------------------------------------------------------------
+#: Fig 3.2: the (D, chi_gs) grid (shared with the reduced model's Fig 3.7) run from the
+#: noise of (3.1) (the scene's default amplitude, as Fig 3.1) to t = 1, the end time of
+#: Fig 3.1 ("steady with respect to the length of our simulation").  Every grid point is
+#: linearly unstable (s* ~ 900-10^4), so the separation starts by t ~ 0.03.  (A rate-based
+#: steady-state stop would fire in the linear stage, where the tiny noise changes slowly.)
+FIG3_2 = dict(cells=500, t_end=1.0, set_values={}, D=None, chi_gs=None)  # None: the grid of Fig 3.7
+#: the quick version: two opposite corners of the grid on a periodic cell of length 0.25
+#: (64 cells, dx = 0.004), a 1e-3 noise, to t = 0.05 with looser step control
+FIG3_2_QUICK = dict(cells=64, t_end=0.05, D=(0.05, 4.0), chi_gs=(0.5, 4.0),
+                    set_values={"length": 0.25, "amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5})
+
+
+def _grid_3_2(quick):
+    from .analysis.reduced_figures import FIG3_2_GRID
+    q = FIG3_2_QUICK if quick else FIG3_2
+    return tuple(q[k] if q[k] is not None else FIG3_2_GRID[k] for k in ("D", "chi_gs"))
+
+
+def _cases_3_2(quick):
+    q = FIG3_2_QUICK if quick else FIG3_2
+    Ds, chis = _grid_3_2(quick)
+    pairs = list(zip(Ds, chis)) if quick else [(D, c) for D in Ds for c in chis]
+    return [Case(f"D={D:g},chi_gs={c:g}", "formation", dict(q["set_values"], D=D, chi_gs=c),
+                 cells=q["cells"], t_end=q["t_end"], times=(0.0, q["t_end"]), preset="fig3_2")
+            for D, c in pairs]
+
+
+def _final_diagnosis(r):
+    from .analysis import diagnostics
+    p = Parameters(**r.meta["parameters"])
+    return diagnostics.diagnose(r.x, {k: r[k][-1] for k in ("phi_g", "phi", "d", "sigma")}, p,
+                                length=r.meta["domain"]["length"])
+
+
+def _plot_3_2(results, png):
+    import matplotlib.pyplot as plt
+    rs = list(results.values())
+    Ds = sorted({r.meta["parameters"]["D"] for r in rs})
+    chis = sorted({r.meta["parameters"]["chi_gs"] for r in rs})
+    fig, axes = plt.subplots(len(Ds), len(chis), figsize=(2.2 * len(chis), 1.5 * len(Ds)),
+                             sharex=True, sharey=True, squeeze=False)
+    points = []
+    for ax in axes.flat:
+        ax.set_facecolor("0.95")  # grid points not run (the quick version runs two corners)
+    for r in rs:
+        p = r.meta["parameters"]
+        i, j = Ds.index(p["D"]), chis.index(p["chi_gs"])
+        axes[i, j].set_facecolor("white")
+        diag = _final_diagnosis(r)
+        ax = axes[i, j]
+        ax.plot(r.x, r["phi_g"][-1], color="tab:red", lw=0.9)
+        ax.plot(r.x, 1 - r["phi"][-1], color="tab:blue", lw=0.9)
+        ax.text(0.02, 0.96, diag.state, transform=ax.transAxes, fontsize=7, va="top",
+                bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
+        points.append(dict(D=p["D"], chi_gs=p["chi_gs"], state=diag.state, count=len(diag.regions),
+                           sizes=diag.sizes, kinds=[g.kind for g in diag.regions],
+                           phi_g_range=[float(r["phi_g"][-1].min()), float(r["phi_g"][-1].max())],
+                           min_phi_s=float(1 - r["phi"][-1].max()), packing_phi_s=diag.packing_phi_s,
+                           t=float(r.t[-1]), status=r.meta["status"], wall_time=r.meta["wall_time"],
+                           steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"]))
+    for i, D in enumerate(Ds):
+        axes[i, 0].set_ylabel(rf"$\mathcal{{D}}$={D:g}", fontsize=8)
+    for j, c in enumerate(chis):
+        axes[0, j].set_title(rf"$\chi_{{gs}}$={c:g}", fontsize=8)
+        axes[-1, j].set_xlabel("x", fontsize=8)
+    for ax in axes.flat:
+        ax.set(xlim=(0, rs[0].meta["domain"]["length"]), ylim=(0, 1))
+        ax.tick_params(labelsize=6)
+    fig.suptitle(rf"$\phi_g$ (red) and $\phi_s$ (blue) at t = {rs[0].t[-1]:g}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    points.sort(key=lambda q: (q["D"], q["chi_gs"]))
+    return {"points": points, "D": Ds, "chi_gs": chis}
+
+
+# -- Fig 3.4 (simulations) ----------------------------------------------------------
+#: Fig 3.4: at each D, ``realisations`` seeds of the noise (3.1) with the Fig 3.1
+#: parameters, each run until cavities have formed (scene option stop="formed").  The
+#: noise is 1e-6, not Fig 3.1's 5e-14: near the critical D growth is slow (s* = 20 at
+#: D = 1.1), and a 5e-14 noise sits so close to the round-off drift of a step (~1e-13)
+#: that the time-error control (atol 1e-13) chased round-off at dt ~ 3e-4; with 1e-6 and
+#: atol 1e-9 the noise stays far above round-off and far above the error floor.
+FIG3_4 = dict(cells=500, t_end=2.0, realisations=50, D=(0.8, 1.1, 1.25, 1.5, 2.0, 3.0, 4.0, 5.0),
+              set_values={"stop": "formed", "amplitude": 1e-6, "time_atol": 1e-9})
+#: the quick version: a periodic cell of length 0.25 with 64 cells (dx = 0.004, N = 250 on L = 1),
+#: one realisation at two D, a 1e-3 noise and looser step control
+FIG3_4_QUICK = dict(cells=64, t_end=0.5, realisations=1, D=(1.5, 3.0),
+                    set_values={"length": 0.25, "amplitude": 1e-3, "stop": "formed", "time_rtol": 0.3,
+                                "max_change": 0.5})
+
+
+def _cases_3_4(quick):
+    q = FIG3_4_QUICK if quick else FIG3_4
+    # seed-major order: an interrupted sweep has the same number of realisations at every D
+    return [Case(f"D={D:g},seed={k}", "formation", dict(q["set_values"], D=D, seed=k),
+                 cells=q["cells"], t_end=q["t_end"], times=(0.0,))
+            for k in range(q["realisations"]) for D in q["D"]]
+
+
+def cavity_size_statistics(results):
+    """Fig 3.4 data: per D, the mean cavity size of each realisation at its formation
+    moment (runs that formed cavities), and their mean and standard deviation; also the
+    half spacing L/(2 n) of the n cavities, the other reading of Delta_g."""
+    by_D = {}
+    for r in results.values():
+        D = r.meta["parameters"]["D"]
+        row = by_D.setdefault(D, dict(sizes=[], half_spacing=[], formed=0, runs=0, t_formed=[]))
+        row["runs"] += 1
+        info = r.meta.get("stop_info")
+        if r.meta["status"] == "formed" and info and info["count"]:
+            row["formed"] += 1
+            row["sizes"].append(float(np.mean(info["sizes"])))
+            row["half_spacing"].append(r.meta["domain"]["length"] / (2 * info["count"]))
+            row["t_formed"].append(float(r.meta["stop_time"]))
+    out = []
+    for D in sorted(by_D):
+        row = by_D[D]
+        stats = lambda v: (float(np.mean(v)), float(np.std(v))) if v else (float("nan"), float("nan"))
+        (m, sd), (hm, hsd) = stats(row["sizes"]), stats(row["half_spacing"])
+        out.append(dict(D=D, runs=row["runs"], formed=row["formed"], mean=m, std=sd,
+                        half_spacing_mean=hm, half_spacing_std=hsd, t_formed=stats(row["t_formed"])[0]))
+    return out
+
+
+def _plot_3_4(results, png):
+    import matplotlib.pyplot as plt
+    from .analysis import stability
+    p = Parameters(**next(iter(results.values())).meta["parameters"])
+    rows = cavity_size_statistics(results)
+    D_c = stability.critical_D(p)
+    Ds = [q["D"] for q in rows]
+    lsa = stability.lsa_cavity_size_curve(p, np.linspace(min(0.5, min(Ds)), max(Ds), 200))
+    at = stability.lsa_cavity_size_curve(p, Ds)["delta_g"]
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    D = np.array(Ds)
+    m, sd = np.array([q["mean"] for q in rows]), np.array([q["std"] for q in rows])
+    ok = np.isfinite(m)
+    ax.fill_between(D[ok], (m - sd)[ok], (m + sd)[ok], color="0.8", lw=0)
+    ax.plot(D[ok], m[ok], "k.-", label=r"simulations: cavity width at formation (mean $\pm$ sd)")
+    hm = np.array([q["half_spacing_mean"] for q in rows])
+    ax.plot(D[ok], hm[ok], "k.:", lw=0.8, label=r"simulations: half spacing $L/2n$")
+    fin = np.isfinite(lsa["delta_g"])
+    ax.plot(lsa["D"][fin], lsa["delta_g"][fin], color="tab:orange", lw=1.8, label=r"LSA, $\pi/k^*$")
+    ax.axvline(D_c, color="k", ls="--", lw=1, label=rf"critical $\mathcal{{D}}_c$ = {D_c:.3f}")
+    for q in rows:
+        if q["formed"] < q["runs"]:
+            ax.annotate(f"{q['formed']}/{q['runs']}", (q["D"], 0.005), fontsize=8, ha="center")
+    runs = max(q["runs"] for q in rows)
+    ax.set(xlabel=r"$\mathcal{D}$", ylabel=r"$\Delta_g$", ylim=(0, 0.2), xlim=(min(Ds) - 0.2, max(Ds) + 0.2),
+           title=f"{runs} realisation{'s' if runs > 1 else ''} per D; labels: runs that formed cavities")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    for q, a in zip(rows, at):
+        q["lsa_delta_g"] = float(a) if np.isfinite(a) else None
+    return {"rows": rows, "D_c": D_c, "cells": next(iter(results.values())).meta["cells"]}
+
+
 FIGURES: Dict[str, object] = {
     "fig2_4": Figure("fig2_4", 2, "Gas-liquid phase separation (2.46)-(2.47)", _cases_2_4, _plot_2_4),
     "fig2_5": Figure("fig2_5", 2, "Steady through-flow compression against Appendix B",
@@ -354,6 +530,10 @@ FIGURES: Dict[str, object] = {
     "fig2_6": Figure("fig2_6", 2, "Liquid injection into a rigid porous medium", _cases_2_6, _plot_2_6),
     "fig3_1": Figure("fig3_1", 3, "Spontaneous cavity formation (2.36)-(2.45) from (3.1)-(3.2)",
                      _cases_3_1, _plot_3_1),
+    "fig3_2": Figure("fig3_2", 3, "Steady states over D and chi_gs, classified (cavities / pore-bubbles / "
+                     "uniform)", _cases_3_2, _plot_3_2),
+    "fig3_4": Figure("fig3_4", 3, "Cavity size at formation against D: simulations over noise "
+                     "realisations and the linear stability estimate pi/k*", _cases_3_4, _plot_3_4),
 }
 
 

@@ -16,8 +16,14 @@ model               unknowns                    thesis
 GasLiquidModel      phi_g, mu_g                 (2.46)-(2.47)
 LiquidSolidModel    phi, mu_l, d                (2.38), (2.48)-(2.49)
 RigidModel          S_g, mu                     (2.54)-(2.56)
-ThreePhaseModel     phi_g, phi, mu_g, mu_l, d   (2.36)-(2.45)
+ThreePhaseModel     phi_g, phi, mu_g, mu_l, d   (2.36)-(2.45); on a piston-mapped
+                                                domain (4.8)-(4.9), (4.1)-(4.5)
 ==================  ==========================  ============================
+
+Time-dependent coefficients: the stepper calls :meth:`Model.set_time` with the time it
+steps to (and the step size) before the sweeps of every attempt, and with the accepted
+time after a rejected one; a model reads whatever depends on time (the piston map of
+:class:`~cavities.domains.PistonMapped1D`) in its per-sweep ``update_coefficients``.
 """
 from __future__ import annotations
 
@@ -27,6 +33,7 @@ import numpy as np
 import fipy as fp
 
 from . import physics
+from .parameters import ParameterError
 from .terms import (CapillaryPotential, CellCoefficient, GradientPotentials, NewtonFlux,
                     NewtonMobilityFlux, NewtonSourceTerm, couple, face_variable)
 
@@ -54,6 +61,15 @@ class Model:
         self.variables: Dict[str, fp.CellVariable] = {}
         self._fluxes = []
         self.equation = None
+        self.time, self.step_dt = 0.0, 0.0
+        self.factors = domain.map_factors(0.0)
+
+    def set_time(self, t, dt=0.0):
+        """The time ``t`` the next sweeps step to, from ``t - dt`` (called by the stepper
+        before the sweeps of an attempt; ``dt = 0`` when it resets to an accepted time).
+        Stores the domain's map factors (L*, L*_old, rate) for ``update_coefficients``."""
+        self.time, self.step_dt = float(t), float(dt)
+        self.factors = self.domain.map_factors(self.time, self.step_dt)
 
     # -- building -----------------------------------------------------------
     def cell_variable(self, name, value=0.0, old=True):
@@ -164,10 +180,12 @@ class DamageEquation:
 
         [(1 + a W^+)/J] d - div(4 L_d J_f grad d) - [a (1-d) dW^+/dphi / J] phi = a [W^+ - (1-d) dW^+/dphi phi*] / J,
 
-    with a = 4(1-Theta)/kappa_c and the Lagrangian d_XX = J d/dx(J dd/dx) (1/J lagged)."""
+    with a = 4(1-Theta)/kappa_c and the Lagrangian d_XX = J d/dx(J dd/dx) (1/J lagged).
+    ``scale`` multiplies the diffusion coefficient: 1/L*^2 on a piston-mapped mesh (4.7a)."""
 
     def __init__(self, model, phi, d):
         self.model, self.phi, self.d = model, phi, d
+        self.scale = 1.0
         self.diag, self.dphi, self.const = model.coefficient(), model.coefficient(), model.coefficient()
         self.face = face_variable(model.mesh)
         self.equation = (NewtonSourceTerm(coeff=self.diag, var=d)
@@ -183,7 +201,8 @@ class DamageEquation:
         self.diag.setValue((1.0 + a * W) / J)
         self.dphi.setValue(a * (1.0 - d) * dW / J)
         self.const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
-        self.face.setValue(4.0 * p.L_d * physics.jacobian(np.asarray(self.phi.arithmeticFaceValue), p.phi0))
+        self.face.setValue(4.0 * p.L_d * self.scale
+                           * physics.jacobian(np.asarray(self.phi.arithmeticFaceValue), p.phi0))
 
 
 class GasLiquidModel(Model):
@@ -374,6 +393,21 @@ class ThreePhaseModel(Model):
     and the damage equation (2.38) (:class:`DamageEquation`).  Q0 advects both
     fractions.  Every gradient term is a bilinear form (physics.gradient_forms),
     linearised exactly by :class:`~cavities.terms.GradientPotentials`.
+
+    On a :class:`~cavities.domains.PistonMapped1D` (thesis §4.1.1) the same equations
+    are solved in the mapped frame (4.8)-(4.9), with L* = 1 - delta and r the piston
+    speed over the step (docs/collapse.md):
+
+    * every x-derivative is d/dx*/L*: the fluxes d/dx[M dmu/dx] -> (1/L*^2), the
+      gradient parts of mu (second derivatives) -> (1/L*^2), the damage d_XX -> (1/L*^2);
+    * the mapping advection (1 - x*) r/L* dh/dx* = -div(u h) + (r/L*) h_old, with
+      u = -(1 - x*) r/L* (:meth:`~cavities.domains.PistonMapped1D.mapping_velocity`),
+      in the convection term the Newton flux already has; h_old makes the discrete
+      physical totals L* int h dx* change by exactly dt times the piston flux;
+    * the piston (x* = 0) lets no solid through (v_s = r): the porosity flux relative
+      to the piston is -r, and the gas flux is w_g of (4.5a), -Mr phi_g r/(Mr phi_g + phi_l),
+      Newton-linearised in the boundary cell; all other fluxes and gradients vanish at
+      both ends (4.1), (4.3).
     """
 
     evolved = ("phi_g", "phi", "d")
@@ -384,6 +418,10 @@ class ThreePhaseModel(Model):
     def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None):
         super().__init__(domain, params, options)
         p = params
+        self.mapped = bool(domain.mapped)
+        if self.mapped and p.Q0:
+            raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] on a piston-mapped "
+                                 "domain (the right wall fixes q = 0, §4.1.1)")
         phi_g = self.cell_variable("phi_g", phi_g_init)
         phi = self.cell_variable("phi", phi_init)
         mu_g = self.cell_variable("mu_g", 0.0, old=False)
@@ -395,19 +433,27 @@ class ThreePhaseModel(Model):
         # Newton coefficients of the homogeneous potentials, per potential and unknown
         self.h = {mu: {v: self.coefficient() for v in ("phi_g", "phi", "d")} for mu in ("mu_g", "mu_l")}
         self.h_const = {mu: self.coefficient() for mu in ("mu_g", "mu_l")}
-        gradients = GradientPotentials(unknowns, physics.gradient_forms(p),
+        self._forms = physics.gradient_forms(p)
+        gradients = GradientPotentials(unknowns, self._forms,
                                        {mu: {v: self.h[mu][v] for v in unknowns} for mu in self.h})
         self._fluxes.append(gradients)
         self.gradients = gradients
         gas, porosity = _three_phase_mobilities(p.Mr)
         advect = domain.flow_velocity(p.Q0) if p.Q0 else None
+        if self.mapped:  # the mapping velocity, set each step, shares the flux's convection term
+            advect = np.zeros((domain.dim, self.mesh.numberOfFaces))
         terms = []
+        self.flux = {}
         for var, mobility in ((phi_g, gas), (phi, porosity)):
             flux = NewtonFlux(unknowns, [mu_g, mu_l], mobility,
                               newton=self.options.get("newton_mobility", True),
                               advection=None if advect is None else (var.name, advect))
             self._fluxes.append(flux)
-            terms.append(fp.TransientTerm(var=var) == flux.term)
+            self.flux[var.name] = flux
+            rhs = flux.term
+            if self.mapped:
+                rhs = rhs + self._piston_terms(var)
+            terms.append(fp.TransientTerm(var=var) == rhs)
         variables = {"phi_g": phi_g, "phi": phi, "d": d}
         potentials = []
         for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
@@ -431,7 +477,56 @@ class ThreePhaseModel(Model):
         s_phi, s_d = physics.effective_stress_derivatives(b, d, p)
         return {"mu_g": (Pi_g + s, gg, gf + s_phi, s_d), "mu_l": (Pi_l + s, lg, lf + s_phi, s_d)}
 
+    # -- piston-mapped domain (§4.1.1) ----------------------------------------------
+    def _piston_terms(self, var):
+        """Explicit source (mapping source and piston flux) of ``var``'s evolution equation,
+        plus, for the gas, the Newton terms of the (4.5a) flux in (phi_g, phi)."""
+        if not hasattr(self, "_piston"):
+            self._piston = {"src": {}, "w_left": self.domain.boundary_weights("left")}
+            self._piston["c_g"], self._piston["c_phi"] = self.coefficient(), self.coefficient()
+        src = self._piston["src"][var.name] = self.coefficient()
+        if var.name != "phi_g":
+            return src
+        return (src + NewtonSourceTerm(coeff=self._piston["c_g"], var=self.phi_g)
+                + NewtonSourceTerm(coeff=self._piston["c_phi"], var=self.phi))
+
+    def piston_gas_flux(self, phi_g=None, phi=None, rate=None):
+        """(F, dF/dphi_g, dF/dphi): the gas flux through the piston relative to it, w_g of
+        (4.5a) = -Mr phi_g r/(Mr phi_g + phi_l), from the boundary cell (zero gradients)."""
+        a = np.asarray(self.phi_g.value)[0] if phi_g is None else phi_g
+        b = np.asarray(self.phi.value)[0] if phi is None else phi
+        r = self.factors.rate if rate is None else rate
+        Mr = self.params.Mr
+        G = Mr * a + b - a
+        return -Mr * a * r / G, -r * Mr * b / G**2, r * Mr * a / G**2
+
+    def _update_mapping(self):
+        """Set every coefficient that depends on the piston map at the step's new time."""
+        L, _, r = self.factors
+        s = 1.0 / L**2
+        for flux in self.flux.values():
+            flux.scale = s
+        self.damage.scale = s
+        self.gradients.forms = {name: ({k: s * c for k, c in Lf.items()}, {k: s * c for k, c in B.items()})
+                                for name, (Lf, B) in self._forms.items()}
+        u = self.domain.mapping_velocity(L, r)
+        for name, flux in self.flux.items():
+            flux.advection = u
+            if not flux.newton:  # NewtonFlux sets the advected velocity only with Newton terms
+                flux.velocity[name].setValue(-u)
+        w = self._piston["w_left"]
+        # h rate/L* (old value) - w F/L*, F the flux relative to the piston through x* = 0
+        old = {name: np.asarray(self.variables[name].old.value) for name in ("phi_g", "phi")}
+        self._piston["src"]["phi"].setValue(r / L * old["phi"] + w * r / L)
+        a, b = np.asarray(self.phi_g.value), np.asarray(self.phi.value)
+        F, F_a, F_b = self.piston_gas_flux(a, b, r)
+        self._piston["c_g"].setValue(-w * F_a / L)
+        self._piston["c_phi"].setValue(-w * F_b / L)
+        self._piston["src"]["phi_g"].setValue(r / L * old["phi_g"] - w * (F - F_a * a - F_b * b) / L)
+
     def _update_homogeneous(self):
+        if self.mapped:
+            self._update_mapping()
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
         for name, (h, h_g, h_f, h_d) in self._homogeneous().items():
             c = self.h[name]
@@ -452,5 +547,14 @@ class ThreePhaseModel(Model):
         return {"phi_g": a, "phi": b, "d": d, "sigma": physics.effective_stress(b, d, self.params)}
 
     def totals(self):
-        return {"gas": self.domain.integrate(self.phi_g.value),
-                "solid": self.domain.integrate(1.0 - np.asarray(self.phi.value))}
+        """Gas and solid in the physical domain (L* times the mapped integrals); on a
+        piston-mapped domain also the piston position ``delta`` and ``L_star`` at the
+        model's time (so each snapshot records where the piston was)."""
+        L = self.factors.L
+        out = {"gas": L * self.domain.integrate(self.phi_g.value) if self.mapped
+               else self.domain.integrate(self.phi_g.value),
+               "solid": L * self.domain.integrate(1.0 - np.asarray(self.phi.value)) if self.mapped
+               else self.domain.integrate(1.0 - np.asarray(self.phi.value))}
+        if self.mapped:
+            out.update(delta=self.domain.delta(self.time), L_star=L)
+        return out

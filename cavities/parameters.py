@@ -48,6 +48,19 @@ class Range:
         return f"{kind}{lo}{self.lo:g}, {self.hi:g}{hi}"
 
 
+@dataclass(frozen=True)
+class Choice:
+    """One of a fixed set of values (a scene option such as ``stop``)."""
+
+    values: Tuple[Any, ...]
+
+    def contains(self, value: Any) -> bool:
+        return value in self.values
+
+    def __str__(self) -> str:
+        return "{" + ", ".join(repr(v) for v in self.values) + "}"
+
+
 def check(name: str, value: Any, allowed: Range) -> None:
     """Raise :class:`ParameterError` naming ``name`` if ``value`` is outside ``allowed``."""
     if not allowed.contains(value):

@@ -18,6 +18,10 @@ import numpy as np
 from . import __version__
 
 
+#: statuses of a run that ended as asked (at t_end, at steady state, when cavities formed)
+FINISHED = ("complete", "steady", "formed")
+
+
 @dataclass
 class Result:
     x: np.ndarray

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import scenes as scenes_mod
 from .results import Result
-from .stepper import Checkpoint, Progress, RunFailed, Snapshots, Stepper, SteadyState
+from .stepper import Checkpoint, Progress, RunFailed, Snapshots, Stepper
 
 
 def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
@@ -31,9 +31,9 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     stepper = Stepper(model, scene.stepper_options(options), solver=solver)
     snaps = Snapshots(times)
     trackers = [snaps]
-    steady = SteadyState(scene.steady_rate) if scene.steady else None
-    if steady:
-        trackers.append(steady)
+    stop = scene.stop_tracker(domain, model.params, options)
+    if stop:
+        trackers.append(stop)
     if progress:
         trackers.append(Progress(t_end, label=f"{scene.name}: "))
     if checkpoint:
@@ -48,15 +48,17 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     status, message = "complete", ""
     try:
         stepper.run(t_end, trackers)
-        if steady and steady.reached is not None:
-            status = "steady"
+        if stop and stop.reached is not None:
+            status = stop.status
             if not snaps.t or snaps.t[-1] < stepper.t:
                 snaps.record(stepper)
     except RunFailed as err:
         status, message = "failed", str(err)
         snaps.record(stepper)  # the last accepted state
     meta.update(status=status, message=message, t_reached=stepper.t,
-                steady_time=steady.reached if steady else None,
+                steady_time=stop.reached if stop and stop.status == "steady" else None,
+                stop_time=stop.reached if stop else None,
+                stop_info=getattr(stop, "info", None),
                 wall_time=time.perf_counter() - wall0,
                 stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
                        "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,

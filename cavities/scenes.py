@@ -14,8 +14,8 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import domains, models
-from .parameters import OPEN_UNIT, ParameterError, Parameters, Range, check, preset
-from .stepper import StepperOptions
+from .parameters import OPEN_UNIT, POSITIVE, Choice, ParameterError, Parameters, Range, check, preset
+from .stepper import SteadyState, StepperOptions, Tracker
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,23 @@ class Scene:
     build: Callable[["Scene", domains.Domain, Parameters, Dict[str, Any]], models.Model]
     steady: bool = False  # stop at steady state (and record it) before t_end
     steady_rate: float = 1e-5
+    #: optional ``stop(domain, params, options) -> Tracker or None``: a tracker that may end
+    #: the run early; it has ``reached`` (the time, or None) and ``status`` (saved as the
+    #: result's status, e.g. "steady" or "formed").  Default: SteadyState if ``steady``.
+    stop: Optional[Callable] = None
+    #: optional ``t_end_from_options(options) -> t_end`` used when no t_end is given (a
+    #: scene whose duration follows from its options, e.g. a piston schedule), and
+    #: ``times_from_options(options, t_end) -> times`` used when no times are given
+    t_end_from_options: Optional[Callable] = None
+    times_from_options: Optional[Callable] = None
+
+    def stop_tracker(self, domain, params, options):
+        if self.stop is not None:
+            return self.stop(domain, params, options)
+        if self.steady:
+            from .stepper import SteadyState
+            return SteadyState(self.steady_rate)
+        return None
 
     def resolve_options(self, given: Dict[str, Any]) -> Dict[str, Any]:
         unknown = set(given) - set(self.options)
@@ -59,7 +76,7 @@ class Scene:
 
     def stepper_options(self, opts):
         """The scene's step control with any ``tol``/``dt_max``/... options applied."""
-        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol")
+        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol", "time_atol")
                 if opts.get(k) is not None}
         return self.stepper.replace(**over)
 
@@ -70,6 +87,9 @@ _STEP_OPTIONS = {
     "max_change": Option(None, Range(1e-6, 1.0), "largest change of a field per step"),
     "time_rtol": Option(None, Range(1e-6, 10.0),
                         "local time error allowed, relative to the change per step (formation: 0.1)"),
+    "time_atol": Option(None, Range(0.0, 1.0),
+                        "absolute floor of the local time error (default 1e-13); keep it above the "
+                        "round-off drift of a step (~1e-13) and below the noise amplitude"),
 }
 
 
@@ -135,6 +155,54 @@ def _build_formation(scene, domain, p, o):
             f"in (0, phi0 - phi_star) = (0, {phi0p:g})")
     phi_g = phi_g0 + formation_noise(domain.x, domain.length, o["amplitude"], o["modes"], o["seed"])
     return models.ThreePhaseModel(domain, p, o, phi_g, np.full(domain.ncells, phi0p))
+
+
+class CavitiesFormed(Tracker):
+    """Stop the run when cavities have formed: at the first accepted step where every
+    region with phi_g above its mean (by half the ``uniform_spread`` of
+    :func:`cavities.analysis.diagnostics.diagnose`, 0.01) is solid-free (state "cavities").
+    This is the moment Fig 3.4 measures Delta_g, the width of those regions at that level:
+    after the separation, before coarsening.  ``info`` keeps the diagnosis of that state."""
+
+    status = "formed"
+
+    def __init__(self, domain, params):
+        self.domain, self.params = domain, params
+        self.reached, self.info = None, None
+
+    def after_step(self, stepper, info):
+        from .analysis.diagnostics import diagnose
+        fields = stepper.model.fields()
+        level = self.domain.integrate(fields["phi_g"]) / self.domain.integrate(1.0 + 0 * fields["phi_g"]) + 0.01
+        dg = diagnose(self.domain.x, fields, self.params, length=self.domain.length,
+                      periodic=self.domain.periodic, energies=False, level=level)
+        if dg.state != "cavities":
+            return False
+        self.reached = stepper.t
+        self.info = {"count": len(dg.regions), "sizes": dg.sizes, "packing_phi_s": dg.packing_phi_s,
+                     "starts": [r.start for r in dg.regions], "level": level}
+        return True
+
+
+class SeparatedSteadyState(SteadyState):
+    """Steady state, counted only once phi_g has separated (range above 0.02, the
+    diagnostics' uniform spread): in the linear stage the tiny noise changes slowly
+    too, and a plain rate test would stop the run there."""
+
+    def after_step(self, stepper, info):
+        done = super().after_step(stepper, info)
+        if np.ptp(np.asarray(stepper.model.variables["phi_g"].value)) < 0.02:
+            self.count, self.reached = 0, None
+            return False
+        return done
+
+
+def _formation_stop(domain, params, options):
+    if options["stop"] == "formed":
+        return CavitiesFormed(domain, params)
+    if options["stop"] == "steady":
+        return SeparatedSteadyState(options["steady_rate"])
+    return None
 
 
 SCENES: Dict[str, Scene] = {}
@@ -205,18 +273,98 @@ _register(Scene(
     description="spontaneous cavity formation from gas spread through the pores, periodic (Fig 3.1)",
     equations="(2.36)-(2.45), (3.1)-(3.2)",
     preset="fig3_1",
-    domain=lambda n, o: domains.Periodic1D(n),
-    options={"amplitude": Option(5e-14, Range(0.0, 0.5, open_lo=True),
+    domain=lambda n, o: domains.Periodic1D(n, o["length"]),
+    options={"length": Option(1.0, Range(0.0, 100.0, open_lo=True),
+                              "domain length L (thesis: 1); a shorter periodic cell holds fewer cavities"),
+             "amplitude": Option(5e-14, Range(0.0, 0.5, open_lo=True),
                                 "max |nu| of the initial noise (3.1); 5e-14 puts the separation at t ~ 0.006 (Fig 3.1)"),
              "modes": Option(100, Range(1, 10**5, integer=True), "number of sinusoids in the noise"),
              "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
+             "stop": Option("t_end", Choice(("t_end", "formed", "steady")),
+                            "end the run at t_end, when cavities have formed (Fig 3.4), or at steady state"),
+             "steady_rate": Option(1e-4, POSITIVE, "steady state: max |d field/dt| below this for 5 steps"),
              **_STEP_OPTIONS},
-    cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0),
+    cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0), stop=_formation_stop,
     stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.1, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
     build=_build_formation,
 ))
 
+
+# -- deformation-driven cavity collapse: piston-mapped domain (4.1)-(4.10) ---------
+#: piston positions of the Fig 4.2 snapshots (t = 10, 445, 1045, 1640, 2240 at speed 1e-4)
+FIG4_2_DELTAS = (0.001, 0.0445, 0.1045, 0.164, 0.224)
+
+
+def collapse_schedule(o):
+    """The piston schedule of the collapse options: advance at ``piston_speed`` to
+    ``delta_star``, hold for ``hold``, then retract to ``retract_to`` (if set)."""
+    return domains.PistonSchedule.advance_hold_retract(o["piston_speed"], o["delta_star"],
+                                                       o["hold"], o["retract_to"])
+
+
+def _collapse_t_end(o):
+    return collapse_schedule(o).t_end
+
+
+def _collapse_times(o, t_end):
+    """``snapshots`` equally spaced times on [0, t_end], the schedule's knots and the times
+    at which the advancing piston passes the Fig 4.2 positions."""
+    sched = collapse_schedule(o)
+    extra = list(sched.knot_times) + [d / o["piston_speed"] for d in FIG4_2_DELTAS if d <= o["delta_star"]]
+    times = np.linspace(0.0, t_end, int(o["snapshots"])).tolist() + [t for t in extra if t <= t_end]
+    return tuple(sorted({min(float(f"{t:.12g}"), t_end) for t in times}))
+
+
+def collapse_initial_state(x, p, o):
+    """(4.10) smoothed: a cavity on [1 - Delta_g0, 1] (phi_g = phi = 1) beside a relaxed
+    liquid-saturated packing (phi_g = 0, phi = phi0), joined by H = (1 + tanh((x - x_c)/w))/2
+    with x_c = 1 - Delta_g0 and w = ``width`` (default sqrt(Gamma)); the absent phases keep
+    a fraction ``floor`` (the logarithms of (2.40) need every fraction in (0, 1)).  d = phi."""
+    w = o["width"] if o["width"] is not None else math.sqrt(p.Gamma)
+    eps = o["floor"]
+    H = 0.5 * (1.0 + np.tanh((np.asarray(x) - (1.0 - o["Delta_g0"])) / w))
+    phi_g = eps + (1.0 - 3.0 * eps) * H      # packing: eps gas; cavity: 1 - 2 eps gas
+    phi = p.phi0 + (1.0 - eps - p.phi0) * H  # cavity: eps liquid, eps solid
+    return phi_g, phi, phi.copy()
+
+
+def _build_collapse(scene, domain, p, o):
+    if p.Q0 != 0:
+        raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'collapse' "
+                             "(the impermeable right wall fixes q = 0, §4.1.1)")
+    if not o["floor"] < p.phi0 - o["floor"]:
+        raise ParameterError(f"floor = {o['floor']!r} is outside the allowed range (0, phi0/2) = "
+                             f"(0, {p.phi0 / 2:g})")
+    phi_g, phi, d = collapse_initial_state(domain.x, p, o)
+    return models.ThreePhaseModel(domain, p, o, phi_g, phi, d_init=d)
+
+
+_register(Scene(
+    name="collapse",
+    description="deformation-driven collapse of a cavity by a fluid-permeable piston (Figs 4.2-4.4)",
+    equations="(2.36)-(2.45) mapped: (4.1)-(4.10)",
+    preset="fig4_2",
+    domain=lambda n, o: domains.PistonMapped1D(n, collapse_schedule(o)),
+    options={"Delta_g0": Option(0.18, Range(0.0, 0.9, open_lo=True), "initial cavity size (4.10)"),
+             "piston_speed": Option(1e-4, Range(0.0, 0.1, open_lo=True), "piston speed delta_dot"),
+             "delta_star": Option(0.3, Range(0.0, 0.9), "maximum piston displacement delta*"),
+             "hold": Option(0.0, Range(0.0, math.inf), "time the piston rests at delta*"),
+             "retract_to": Option(None, Range(0.0, 0.9),
+                                  "if set, retract at the same speed to this delta (< delta*), §4.2"),
+             "width": Option(None, Range(0.0, 0.1, open_lo=True),
+                             "tanh width of the initial interface (default sqrt(Gamma))"),
+             "floor": Option(0.01, Range(0.0, 0.1, open_lo=True),
+                             "fraction of each absent phase in the initial pure regions"),
+             "snapshots": Option(121, Range(2, 10**5, integer=True),
+                                 "equally spaced snapshots on [0, t_end] (plus knots and Fig 4.2 times)"),
+             **_STEP_OPTIONS},
+    cells=500, t_end=3000.0, times=(0.0,),
+    t_end_from_options=_collapse_t_end, times_from_options=_collapse_times,
+    stepper=StepperOptions(dt0=1e-4, dt_max=1e6, max_change=0.3, tol=1e-5,
+                           max_sweeps=10, hard_sweeps=7, damping=True),
+    build=_build_collapse,
+))
 
 def get(name) -> Scene:
     if name not in SCENES:
@@ -239,8 +387,11 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
     options = scene.resolve_options({**options, **option_changes})
     cells = scene.cells if cells is None else cells
     check("cells", cells, Range(8, 10**7, integer=True))
-    t_end = scene.t_end if t_end is None else t_end
+    if t_end is None:
+        t_end = scene.t_end if scene.t_end_from_options is None else scene.t_end_from_options(options)
     check("t_end", t_end, Range(0.0, math.inf, open_lo=True))
+    if times is None and scene.times_from_options is not None:
+        times = scene.times_from_options(options, t_end)
     if times is None:
         times = tuple(t for t in scene.times if t <= t_end) + ((t_end,) if t_end not in scene.times else ())
     times = tuple(sorted(float(t) for t in times))

@@ -1,6 +1,8 @@
 """Time stepping: Newton sweeps, adaptive steps, retries, and trackers.
 
-One step: remember the state, sweep the coupled equations until the Newton
+One step: remember the state, tell the model the time it steps to
+(``model.set_time(t + dt, dt)``, for time-dependent coefficients such as a moving
+piston; ``set_time(t)`` again after a rejection), sweep the coupled equations until the Newton
 update of the evolved fields falls below ``tol`` (max norm), reject the step
 (halve dt and retry) when the sweeps do not converge, the state leaves (0, 1)
 or turns non-finite, or the step changes a field by more than ``max_change``.
@@ -170,6 +172,7 @@ class Stepper:
         """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence."""
         m, o = self.model, self.options
         m.update_old()
+        m.set_time(self.t + dt, dt)  # time-dependent coefficients (a moving piston) at the new time
         start = m.evolved_values()
         guess = None
         if (o.predictor or o.time_rtol is not None) and self._previous is not None:
@@ -218,6 +221,7 @@ class Stepper:
                     raise _NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
             except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
                 m.set_state(saved)
+                m.set_time(self.t)
                 self.stats.rejected += 1
                 reason = re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])  # a category
                 self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
@@ -360,6 +364,8 @@ class Progress(Tracker):
 class SteadyState(Tracker):
     """Stop when max |d(evolved)/dt| < ``rate_tol`` over ``patience`` successive steps."""
 
+    status = "steady"
+
     def __init__(self, rate_tol=1e-6, patience=5):
         check("rate_tol", rate_tol, POSITIVE)
         self.rate_tol, self.patience = rate_tol, patience
@@ -415,6 +421,7 @@ class Checkpoint(Tracker):
         stepper.model.set_state(state)
         stepper.t = float(data["t"])
         stepper.dt = float(data["dt"])
+        stepper.model.set_time(stepper.t)
         if "prev_dt" in data.files:
             prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
             stepper._previous = (prev, float(data["prev_dt"]))

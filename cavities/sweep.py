@@ -41,6 +41,9 @@ from concurrent.futures.process import BrokenProcessPool
 WORKER_ENV = {"FIPY_SOLVERS": "scipy", "OMP_NUM_THREADS": "1"}
 #: each worker process should stay below this peak RSS (the sweep warns above it)
 RSS_LIMIT_MIB = 1024.0
+#: cavities.results.FINISHED, repeated: importing results (numpy) here would load numpy in a
+#: worker before _init_worker pins its threads
+FINISHED_STATUSES = ("complete", "steady", "formed")
 _SUFFIXES = (".partial", ".old")
 
 
@@ -115,7 +118,7 @@ def run_case(spec, out):
     partial = out + ".partial"
     shutil.rmtree(partial, ignore_errors=True)
     try:
-        res = runner.run(spec["scene"], set_values=spec["set_values"], cells=spec["cells"],
+        res = runner.run(spec["scene"], preset=spec.get("preset"), set_values=spec["set_values"], cells=spec["cells"],
                          t_end=spec["t_end"], times=spec["times"], out=partial, progress=False)
         status, message = res.meta["status"], ""
     except RunFailed as err:  # runner saved the partial results with status failed
@@ -129,7 +132,7 @@ def run_case(spec, out):
 
 # -- parent side ------------------------------------------------------------------
 def _spec(case):
-    return {"scene": case.scene, "set_values": dict(case.set_values), "cells": case.cells,
+    return {"scene": case.scene, "preset": case.preset, "set_values": dict(case.set_values), "cells": case.cells,
             "t_end": case.t_end, "times": None if case.times is None else tuple(case.times)}
 
 
@@ -149,7 +152,7 @@ def _validate(cases):
             raise ParameterError(f"case name {name!r} appears twice in the sweep")
         seen.add(name)
         try:
-            scenes.setup(case.scene, None, case.set_values, case.cells, case.t_end, case.times)
+            scenes.setup(case.scene, case.preset, case.set_values, case.cells, case.t_end, case.times)
         except ParameterError as err:
             raise ParameterError(f"case {name!r}: {err}") from None
 
@@ -227,7 +230,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         cached = _load(os.path.join(out_dir, case.name))
         if cached is None or not _settings_match(cached.meta, case):
             todo.append(case)
-        elif cached.meta.get("status") in ("complete", "steady"):
+        elif cached.meta.get("status") in FINISHED_STATUSES:
             found[case.name] = cached
         elif retry_failed:
             todo.append(case)

@@ -1,4 +1,4 @@
-"""Regenerate the computed figures of thesis Chapter 3 (Figs 3.1, 3.3, 3.4 (linear stability curve), 3.6, 3.7, 3.8).
+"""Regenerate the computed figures of thesis Chapter 3 (Figs 3.1, 3.2, 3.3, 3.4 (simulations and linear stability curve), 3.6, 3.7, 3.8).
 
     python runs/chapter3.py            # default resolution, into figures/
     python runs/chapter3.py --quick    # low-resolution preview, into figures/quick/

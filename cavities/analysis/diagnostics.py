@@ -5,8 +5,10 @@ Thresholds (documented in docs/numerics.md, section "Formation diagnostics"):
 
 * **uniform**: max phi_g - min phi_g < ``uniform_spread`` (0.02): no phase separation.
 * **gas-rich region**: a connected run of cells (periodic wrap-around when the domain is
-  periodic) where phi_g exceeds the midpoint of its range, (min + max)/2; its size
-  Delta_g is the distance between the two interpolated crossings of that level.
+  periodic) where phi_g exceeds the midpoint of its range, (min + max)/2, or a given
+  ``level``; its size Delta_g is the distance between the two interpolated crossings of
+  that level.  The formation check of Fig 3.4 uses level = mean phi_g + uniform_spread/2:
+  every bubble that has grown above the mean counts, not just the most advanced ones.
 * **cavity** (solid-free) if the smallest solid fraction inside the region is below
   ``solid_free`` (0.1) times the mean solid fraction; otherwise **pore-bubble**.
 * the **packing** is every cell outside the regions less a margin of ``2 sqrt(max Gamma_i)``
@@ -74,8 +76,11 @@ def _crossing(x, f, i, j, level, length):
     return x[i] + t * ((x[j] - x[i]) % length)
 
 
-def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid_free=0.1, margin=None):
-    """Classify the gas distribution of one snapshot (``fields``: phi_g, phi, d, sigma)."""
+def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid_free=0.1, margin=None,
+             energies=True, level=None):
+    """Classify the gas distribution of one snapshot (``fields``: phi_g, phi, d, sigma);
+    ``level``: the phi_g that bounds a gas-rich region (default: the midpoint of the range);
+    ``energies=False`` skips the free-energy integrals (for a per-step check)."""
     phi_g, phi, d = (np.asarray(fields[k], float) for k in ("phi_g", "phi", "d"))
     sigma = np.asarray(fields.get("sigma", physics.effective_stress(phi, d, p)), float)
     phi_s = 1.0 - phi
@@ -83,12 +88,13 @@ def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid
     dx = np.full(n, length / n) if periodic else np.gradient(x)
     if margin is None:  # cells within two interface widths of a region belong to its interface
         margin = int(np.ceil(2.0 * np.sqrt(max(p.Gamma1, p.Gamma2, p.Gamma3)) / np.min(dx)))
-    energies = _energies(x, phi_g, phi, d, p, length, periodic)
-    out = FieldDiagnostics(state="uniform", energies=energies,
+    out = FieldDiagnostics(state="uniform", energies=_energies(x, phi_g, phi, d, p, length, periodic)
+                           if energies else {},
                            gas=float(np.sum(phi_g * dx)), solid=float(np.sum(phi_s * dx)))
     if np.ptp(phi_g) < uniform_spread:
         return out
-    level = 0.5 * (phi_g.min() + phi_g.max())
+    if level is None:
+        level = 0.5 * (phi_g.min() + phi_g.max())
     mask = phi_g > level
     outside = ~mask
     mean_s = float(np.sum(phi_s * dx) / np.sum(dx))

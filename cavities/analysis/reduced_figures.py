@@ -176,7 +176,7 @@ def _data_3_7(quick):
     pts_chi, pts_D = np.meshgrid(FIG3_2_GRID["chi_gs"], FIG3_2_GRID["D"], indexing="ij")
     arrays = dict(D=D, chi_gs=chi, state=m["state"], diff=m["F_cavity"] - m["F_pore_bubble"],
                   points_D=pts_D.ravel(), points_chi_gs=pts_chi.ravel(), points_state=pm["state"].ravel())
-    sim = _load_fig3_2_points()
+    sim = None if quick else _load_fig3_2_points()  # the quick figure never depends on saved runs
     meta = dict(parameters=p.as_dict(), settings=dict(FIG3_7, grid=[n_s, n_g]),
                 simulation_points=sim,
                 notes=("Global minimum of F_T on an (s = R/R_max, phi_g^b) grid for each (D, chi_gs); the "
@@ -213,7 +213,7 @@ def _plot_3_7(arrays, meta, png):
     sim = meta.get("simulation_points")
     if sim:
         for q in sim:
-            filled = q["state"] != "cavity"
+            filled = q["state"] != "cavities"  # diagnostics state of the Fig 3.2 run
             ax.plot(q["D"], q["chi_gs"], "o", ms=7, mec="k", mfc="k" if filled else "none")
     else:
         ax.plot(arrays["points_D"], arrays["points_chi_gs"], "kx", ms=7, label="Fig 3.2 runs")

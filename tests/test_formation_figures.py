@@ -1,0 +1,146 @@
+"""Figs 3.2 and 3.4 (the formation scene over parameters and noise realisations), their
+stopping rules and the sweep cache rule they rely on."""
+import json
+import os
+
+import numpy as np
+import pytest
+
+from cavities import figures, runner, scenes
+from cavities.parameters import ParameterError
+from cavities.results import _jsonable
+
+HERE = os.path.dirname(__file__)
+
+
+def _meta_for(case):
+    """The meta a finished run of ``case`` records (what runner.run writes)."""
+    scene, params, options, cells, t_end, times = scenes.setup(
+        case.scene, case.preset, case.set_values, case.cells, case.t_end, case.times)
+    return {"scene": case.scene, "preset": case.preset or scene.preset, "cells": cells,
+            "t_end": t_end, "times": list(times), "parameters": params.as_dict(),
+            "options": _jsonable(options), "status": "complete"}
+
+
+def test_cache_reuses_only_runs_with_the_same_resolved_settings():
+    case = figures.Case("c", "formation", {"D": 1.5}, cells=64, t_end=0.1, preset="fig3_2")
+    meta = _meta_for(case)
+    assert figures._matches(meta, case)
+    assert not figures._matches(dict(meta, status="failed"), case)
+    # an option the case does not set but whose value differs (e.g. a run stopped early)
+    assert not figures._matches(dict(meta, options=dict(meta["options"], stop="steady")), case)
+    assert not figures._matches(dict(meta, preset="fig3_1"), case)
+    assert not figures._matches(dict(meta, parameters=dict(meta["parameters"], D=2.0)), case)
+    assert not figures._matches(dict(meta, times=[0.0]), case)
+    # a run made before an option existed: its default is the old behaviour
+    older = dict(meta, options={k: v for k, v in meta["options"].items() if k != "stop"})
+    assert figures._matches(older, case)
+
+
+def test_bad_stop_option_is_rejected_before_work():
+    with pytest.raises(ParameterError, match="stop"):
+        scenes.setup("formation", set_values={"stop": "never"})
+    with pytest.raises(ParameterError, match="length"):
+        scenes.setup("formation", set_values={"length": 0.0})
+
+
+def test_steady_stop_waits_for_the_separation():
+    """In the linear stage the 1e-10 noise changes at |d phi/dt| ~ 1e-7, far below any
+    steady-state rate, yet the state is unstable (s* = 4373): the steady stop must not
+    fire before phi_g has separated."""
+    r = runner.run("formation", set_values={"amplitude": 1e-10, "stop": "steady", "steady_rate": 1e-2,
+                                            "length": 0.25}, cells=32, t_end=2e-3, progress=False)
+    assert r.meta["status"] == "complete" and r.meta["stop_time"] is None
+    assert r.meta["stats"]["steps"] > 5
+
+
+def _quick_summary(fig_id, tmp_path_factory):
+    out = tmp_path_factory.mktemp(fig_id)
+    figures.make(fig_id, str(out), quick=True, progress=False)
+    return json.load(open(os.path.join(out, "quick", f"{fig_id}.json")))
+
+
+@pytest.fixture(scope="module")
+def quick_fig3_4(tmp_path_factory):
+    return _quick_summary("fig3_4", tmp_path_factory)
+
+
+def test_quick_fig3_4_cavities_form_at_the_lsa_scale(quick_fig3_4):
+    """Every run opens cavities; at formation they are narrower at larger D, as pi/k*, and
+    within a factor 2 of it (the opening concentrates the gas of a half wavelength into a
+    solid-free core)."""
+    rows = quick_fig3_4["rows"]
+    assert [q["formed"] for q in rows] == [q["runs"] for q in rows] == [1, 1]
+    assert rows[0]["mean"] > rows[1]["mean"]
+    for q in rows:
+        assert 0.5 < q["mean"] / q["lsa_delta_g"] < 2.0
+        assert q["t_formed"] > 0
+
+
+def test_quick_fig3_4_matches_reference(quick_fig3_4):
+    """Regression against tests/reference/fig3_4_quick.json.  Deterministic (seeded noise,
+    LU); sizes are interpolated level crossings, so a different BLAS moves them by round-off
+    amplified by the instability, far below the 2e-3 allowed (half a cell)."""
+    ref = json.load(open(os.path.join(HERE, "reference", "fig3_4_quick.json")))
+    assert quick_fig3_4["D_c"] == pytest.approx(ref["D_c"], rel=1e-9)
+    for got, want in zip(quick_fig3_4["rows"], ref["rows"]):
+        assert got["D"] == want["D"] and got["formed"] == want["formed"]
+        assert got["mean"] == pytest.approx(want["mean"], abs=2e-3)
+        assert got["t_formed"] == pytest.approx(want["t_formed"], rel=0.05)
+
+
+@pytest.fixture(scope="module")
+def quick_fig3_2(tmp_path_factory):
+    return _quick_summary("fig3_2", tmp_path_factory)
+
+
+def test_quick_fig3_2_regime_corners(quick_fig3_2):
+    """§3.1: a stiff medium with weak gas-solid repulsion (D = 0.05, chi_gs = 0.5) opens no
+    cavities; a soft one with strong repulsion (D = 4, chi_gs = 4) does."""
+    states = {(q["D"], q["chi_gs"]): q for q in quick_fig3_2["points"]}
+    assert states[(4.0, 4.0)]["state"] == "cavities"
+    assert states[(0.05, 0.5)]["state"] in ("uniform", "pore-bubbles")
+    assert states[(0.05, 0.5)]["min_phi_s"] > 0.3
+
+
+def test_quick_fig3_2_matches_reference(quick_fig3_2):
+    """Regression against tests/reference/fig3_2_quick.json (tolerances as Fig 3.4's)."""
+    ref = json.load(open(os.path.join(HERE, "reference", "fig3_2_quick.json")))
+    got = {(q["D"], q["chi_gs"]): q for q in quick_fig3_2["points"]}
+    for want in ref["points"]:
+        q = got[(want["D"], want["chi_gs"])]
+        assert q["state"] == want["state"] and q["count"] == want["count"]
+        np.testing.assert_allclose(sorted(q["sizes"]), sorted(want["sizes"]), atol=2e-3)
+        np.testing.assert_allclose(q["phi_g_range"], want["phi_g_range"], atol=1e-2)
+
+
+@pytest.mark.slow
+def test_full_fig3_2_matches_published_data(tmp_path):
+    """Full Fig 3.2 (30 runs at N = 500 to t = 1, about an hour on 2 cores) against
+    figures/fig3_2.json: the same classified state and count at every grid point."""
+    figures.make("fig3_2", str(tmp_path), progress=False)
+    got = {(q["D"], q["chi_gs"]): q for q in json.load(open(os.path.join(tmp_path, "fig3_2.json")))["points"]}
+    ref = json.load(open(os.path.join(HERE, "..", "figures", "fig3_2.json")))["points"]
+    for want in ref:
+        q = got[(want["D"], want["chi_gs"])]
+        assert (q["state"], q["count"]) == (want["state"], want["count"])
+        np.testing.assert_allclose(sorted(q["sizes"]), sorted(want["sizes"]), atol=2e-3)
+
+
+@pytest.mark.slow
+def test_full_fig3_4_matches_published_data(tmp_path, monkeypatch):
+    """Full-resolution Fig 3.4 with as many realisations as figures/fig3_4.json has (the
+    default 50 take hours): the same formed counts and mean sizes to 1e-3."""
+    ref = json.load(open(os.path.join(HERE, "..", "figures", "fig3_4.json")))
+    monkeypatch.setitem(figures.FIG3_4, "realisations", ref["rows"][0]["runs"])
+    figures.make("fig3_4", str(tmp_path), progress=False)
+    got = json.load(open(os.path.join(tmp_path, "fig3_4.json")))
+    for q, want in zip(got["rows"], ref["rows"]):
+        assert (q["D"], q["formed"]) == (want["D"], want["formed"])
+        if want["formed"]:
+            assert q["mean"] == pytest.approx(want["mean"], abs=1e-3)
+
+
+def test_sweep_and_figures_agree_on_finished_statuses():
+    from cavities import results, sweep
+    assert sweep.FINISHED_STATUSES == results.FINISHED
