@@ -158,7 +158,7 @@ def replot(fig_id, base, results=None, quick=False):
 CHAPTERS = {
     2: ("fig2_2", "fig2_4", "fig2_5", "fig2_6"),
     3: ("fig3_1", "fig3_2", "fig3_3", "fig3_4", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
-    4: ("fig4_5", "fig4_6", "fig4_9"),
+    4: ("fig4_2", "fig4_3", "fig4_4", "fig4_5", "fig4_6", "fig4_7", "fig4_9"),
     5: ("fig5_6", "fig5_7", "fig5_8", "fig5_9"),
 }
 
@@ -538,7 +538,7 @@ FIGURES: Dict[str, object] = {
 
 
 #: modules that contribute figures of the semi-analytic models (each defines FIGURES)
-ANALYTIC_FIGURE_MODULES = (".analysis.reduced_figures", ".analysis.toy_figures", ".analysis.stability_figures")
+ANALYTIC_FIGURE_MODULES = (".analysis.reduced_figures", ".analysis.toy_figures", ".analysis.stability_figures", ".collapse_figures")
 
 
 def _register_analytic_figures():

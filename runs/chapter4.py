@@ -1,4 +1,6 @@
-"""Regenerate the computed figures of thesis Chapter 4 (Figs 4.5, 4.6, 4.9: reduced and toy models).
+"""Regenerate the computed figures of thesis Chapter 4: Figs 4.2, 4.3, 4.4, 4.7 (phase-field
+simulations of the ``collapse`` scene, ``cavities/collapse_figures.py``) and Figs 4.5, 4.6, 4.9
+(reduced and toy models).  The full simulation figures take hours (fig4_7: ~100 runs).
 
     python runs/chapter4.py            # default resolution, into figures/
     python runs/chapter4.py --quick    # low-resolution preview, into figures/quick/

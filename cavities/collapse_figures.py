@@ -1,0 +1,381 @@
+"""Chapter 4 simulation figures on the ``collapse`` scene (thesis §4.1-4.3, Figs 4.2, 4.3,
+4.4, 4.7).
+
+Every figure is a :class:`cavities.figures.Figure`: its cases are runs of the scene
+``collapse`` (preset ``fig4_2``: the Fig 4.2 parameters, Delta_g0 = 0.18, piston speed
+1e-4), stopped when the piston reaches delta* (the scene's t_end from its options); its
+plot reads the saved results and reports, through
+:func:`cavities.analysis.collapse_diagnostics.diagnose_collapse`, the numbers it shows
+(delta_1, delta_2, sigma_plat, S_g bar per case, fit coefficients, ...).
+
+The ``quick`` versions (tests, previews) run 100 cells at piston speed 1e-3 with fewer
+cases and smaller delta*; the full versions (500 cells, 1e-4) are what the thesis shows.
+"""
+from __future__ import annotations
+
+import math
+from typing import Dict
+
+import numpy as np
+
+# Defined before importing ``.figures``: that module registers this one on import, so
+# importing this module first would otherwise see a partially initialised module.
+FIGURES: Dict[str, object] = {}
+
+from . import figures as _figures  # noqa: E402
+from .analysis import collapse_diagnostics as cd  # noqa: E402
+from .analysis import toy  # noqa: E402
+from .figures import Case, Figure, _shades  # noqa: E402
+from .parameters import ParameterError, from_mapping  # noqa: E402
+from .scenes import FIG4_2_DELTAS  # noqa: E402
+
+#: full resolution: the scene's own (500 cells, speed 1e-4 of the preset)
+FULL = dict(cells=500, set_values={})
+#: quick: 100 cells (dx = 0.01 = sqrt(Gamma): interfaces ~3 cells wide), piston 10x faster,
+#: fewer snapshots.  NOT yet verified to meet the ~60 s budget: measured on the loaded machine,
+#: this run's dt falls to ~3e-3 near delta = 0.067 (>80 s wall to get there); with Gamma = 4e-4
+#: the whole run to delta 0.3 took 219 s (266 steps), plateau 0.549 (full run: 0.546), but the
+#: wide interfaces make the cavity-size diagnostic drop to 0 early (delta_2 misdetected).
+QUICK = dict(cells=100, set_values={"piston_speed": 1e-3, "snapshots": 41})
+
+
+def _case(name, quick, delta_star, **values):
+    q = QUICK if quick else FULL
+    return Case(name, "collapse", dict(q["set_values"], delta_star=float(delta_star), **values),
+                cells=q["cells"])
+
+
+# -- shared diagnostics ---------------------------------------------------------------
+def plateau_mask(diag: cd.CollapseDiagnostics) -> np.ndarray:
+    """Snapshots of the stress plateau, the window over which ``diagnose_collapse`` averages
+    sigma_plat: advancing piston, delta in [d_inv + f (end - d_inv), end - f (end - d_inv)]
+    (end = delta_2; without a collapse, the last advancing snapshot and no upper trim)."""
+    d = diag.column("delta")
+    advancing = np.concatenate([[True], np.diff(d) >= 0])
+    if not math.isfinite(diag.delta_invaded):
+        return np.zeros(len(d), bool)
+    f, d_inv = diag.thresholds["trim"], diag.delta_invaded
+    collapsed = math.isfinite(diag.delta_2)
+    end = diag.delta_2 if collapsed else float(d[advancing].max())
+    lo, hi = d_inv + f * (end - d_inv), (end - f * (end - d_inv)) if collapsed else end
+    return (d >= lo) & (d <= hi) & advancing
+
+
+def plateau_saturation(diag: cd.CollapseDiagnostics) -> float:
+    """S_g bar of Fig 4.7b: the mean over the plateau snapshots of the mean gas saturation
+    of the invaded region (NaN if there is no plateau)."""
+    S = diag.column("S_g_invaded")[plateau_mask(diag)]
+    S = S[np.isfinite(S)]
+    return float(np.mean(S)) if S.size else math.nan
+
+
+def pre_invasion_slope(diag: cd.CollapseDiagnostics) -> float:
+    """d sigma bar/d delta on delta in [d_inv/4, 3 d_inv/4] (the fit behind delta_1)."""
+    d, s = diag.column("delta"), diag.column("sigma_bar")
+    if not math.isfinite(diag.delta_invaded):
+        return math.nan
+    pre = (d >= 0.25 * diag.delta_invaded) & (d <= 0.75 * diag.delta_invaded)
+    return float(np.polyfit(d[pre], s[pre], 1)[0]) if pre.sum() >= 2 else math.nan
+
+
+def _nan_none(v):
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def case_numbers(r) -> Dict:
+    """The per-run numbers every Chapter 4 summary reports."""
+    diag = cd.diagnose_collapse(r)
+    p = r.meta["parameters"]
+    return dict(D=p["D"], chi_gs=p["chi_gs"], chi_gl=p["chi_gl"], chi_gsl=p["chi_gsl"],
+                Delta_g_start=float(diag.states[0].cavity_size),
+                delta_1=_nan_none(diag.delta_1), delta_invaded=_nan_none(diag.delta_invaded),
+                delta_2=_nan_none(diag.delta_2), sigma_plat=_nan_none(diag.sigma_plat),
+                sigma_plat_spread=_nan_none(diag.sigma_plat_spread),
+                S_g_plat=_nan_none(plateau_saturation(diag)),
+                pre_slope=_nan_none(pre_invasion_slope(diag)),
+                delta_end=float(diag.states[-1].delta), status=r.meta["status"],
+                cells=r.meta["cells"], steps=r.meta["stats"]["steps"],
+                wall_time=r.meta.get("wall_time"))
+
+
+def power_law_fit(x, y):
+    """(a, b) of y = a x^b by least squares in log-log (finite, positive points only)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = np.isfinite(x) & np.isfinite(y) & (x > 0) & (y > 0)
+    if ok.sum() < 2 or np.ptp(np.log(x[ok])) == 0:
+        return math.nan, math.nan
+    b, log_a = np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)
+    return float(math.exp(log_a)), float(b)
+
+
+def toy_mapping(D, chi_gs, Delta_g0, phi0):
+    """Toy-model (§4.3.1) settings for a phase-field run: M = 2/D (the linear p-wave modulus
+    of the packing in units of E_mix: the pre-invasion slope 2/(D (1 - Delta_g0)) of (4.16)),
+    p_c^e = 0.3 chi_gs^1.44 (the thesis's identification (4.11) with (4.17)), the run's
+    initial cavity size and phi_0.  Not fitted to the run."""
+    return dict(M=2.0 / D, p_ce=toy.plateau_stress_fit(chi_gs), delta_g0=Delta_g0, phi0=phi0)
+
+
+def toy_curve(delta, settings):
+    """sigma bar of :func:`cavities.analysis.toy.simple_response`, or None where the toy
+    model does not apply (its plateau is unstable: ParameterError)."""
+    try:
+        return toy.simple_response(delta, **settings)
+    except ParameterError:
+        return None
+
+
+# -- Fig 4.2 ---------------------------------------------------------------------------
+FIG4_2_QUICK_DELTA_STAR = 0.25
+
+
+def _cases_4_2(quick):
+    return [_case("fig4_2", quick, FIG4_2_QUICK_DELTA_STAR if quick else 0.3)]
+
+
+def _plot_4_2(results, png):
+    import matplotlib.pyplot as plt
+    r = results["fig4_2"]
+    diag = cd.diagnose_collapse(r)
+    deltas = cd.piston_positions(r)
+    rows = [int(np.argmin(np.abs(deltas - d))) for d in FIG4_2_DELTAS if d <= deltas.max() + 1e-12]
+    fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 1.9 * len(rows)), sharex=True, squeeze=False)
+    panels = []
+    for ax, i in zip(axes[:, 0], rows):
+        delta, s = deltas[i], diag.states[i]
+        x = delta + (1.0 - delta) * r.x
+        ax.plot(x, r["phi_g"][i], color="tab:red", lw=1.3, label=r"$\phi_g$")
+        ax.plot(x, 1.0 - r["phi"][i], color="tab:blue", lw=1.3, label=r"$\phi_s$")
+        ax.plot(x, r["d"][i], color="0.5", lw=0.8, ls=":", label="d")
+        ax.plot(x, -r["sigma"][i], color="tab:green", lw=0.8, label=r"$-\sigma'_{xx}$")
+        ax.axvline(delta, color="0.5", ls="--", lw=1.2)
+        ax.axvspan(0, delta, color="0.9")
+        ax.set(xlim=(0, 1), ylabel=f"t = {r.t[i]:g}")
+        ax.text(0.99, 0.5, rf"$\delta$ = {delta:.4g}, $\Delta_g$ = {s.cavity_size:.3f}, "
+                rf"$\mathcal{{B}}$ = {s.invaded_size:.3f}, $\bar\sigma$ = {s.sigma_bar:.3f}",
+                transform=ax.transAxes, ha="right", fontsize=7,
+                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+        panels.append(dict(t=float(r.t[i]), delta=float(delta), Delta_g=s.cavity_size, B=s.invaded_size,
+                           S_g_invaded=_nan_none(s.S_g_invaded), sigma_bar=s.sigma_bar,
+                           phi_g_max=float(r["phi_g"][i].max()), phi_s_min=float(1 - r["phi"][i].max())))
+    axes[0, 0].legend(fontsize=7, ncol=4, loc="lower left", bbox_to_anchor=(0, 1.02))
+    axes[-1, 0].set_xlabel(r"$x = \delta + (1 - \delta)x_*$ (piston: grey dashed)")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    gas = diag.column("gas")
+    return dict(case_numbers(r), panels=panels,
+                solid_drift=float(np.ptp(diag.column("solid"))),
+                gas_lost_fraction=float((gas[0] - gas[-1]) / gas[0]))
+
+
+# -- Fig 4.3 ---------------------------------------------------------------------------
+FIG4_3 = dict(D=(0.2, 0.35, 0.5, 0.65, 0.8), chi_gs=(1.0, 1.25, 1.5, 1.75, 2.0), delta_star=0.4)
+FIG4_3_QUICK = dict(D=(0.35, 0.5), chi_gs=(1.0, 1.5), delta_star=0.25)
+REFERENCE = dict(D=0.5, chi_gs=1.5)  # the Fig 4.2 run (dashed black)
+
+
+def _name(D, chi_gs, **extra):
+    return ",".join([f"D={D:g}", f"chi_gs={chi_gs:g}"] + [f"{k}={v:g}" for k, v in extra.items()])
+
+
+def _cases_4_3(quick):
+    q = FIG4_3_QUICK if quick else FIG4_3
+    pairs = [(D, REFERENCE["chi_gs"]) for D in q["D"]]
+    pairs += [(REFERENCE["D"], c) for c in q["chi_gs"] if (REFERENCE["D"], c) not in pairs]
+    return [_case(_name(D, c), quick, q["delta_star"], D=D, chi_gs=c) for D, c in pairs]
+
+
+def _plot_4_3(results, png):
+    import matplotlib.pyplot as plt
+    rows = {name: case_numbers(r) for name, r in results.items()}
+    series = {"D": [n for n, q in rows.items() if q["chi_gs"] == REFERENCE["chi_gs"]],
+              "chi_gs": [n for n, q in rows.items() if q["D"] == REFERENCE["D"]]}
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
+    toys = {}
+    for col, (key, cmap) in enumerate((("D", "Blues"), ("chi_gs", "Reds"))):
+        names = sorted(series[key], key=lambda n: rows[n][key])
+        for name, c in zip(names, _shades(len(names), cmap)):
+            r, q = results[name], rows[name]
+            diag = cd.diagnose_collapse(r)
+            d = diag.column("delta")
+            ref = q["D"] == REFERENCE["D"] and q["chi_gs"] == REFERENCE["chi_gs"]
+            style = dict(color="k", ls="--") if ref else dict(color=c)
+            label = (rf"$\mathcal{{D}}$ = {q['D']:g}" if key == "D" else rf"$\chi_{{gs}}$ = {q['chi_gs']:g}")
+            axes[0, col].plot(d, diag.column("cavity_size"), lw=1.3, label=label, **style)
+            axes[1, col].plot(d, diag.column("sigma_bar"), lw=1.3, **style)
+            settings = toy_mapping(q["D"], q["chi_gs"], q["Delta_g_start"],
+                                   from_mapping(r.meta["parameters"]).phi0)
+            dd = np.linspace(0.0, d.max(), 300)
+            t = toy_curve(dd, settings)
+            if t is not None:
+                axes[1, col].plot(dd, t["sigma_bar"], lw=0.8, ls=":", color=style["color"])
+                d1, d2 = toy.simple_thresholds(**settings)
+                toys[name] = dict(settings, delta_1=d1, delta_2=d2)
+            else:
+                toys[name] = dict(settings, delta_1=None, delta_2=None)
+        axes[0, col].legend(fontsize=7)
+    axes[0, 0].set(ylabel=r"$\Delta_g$", title=rf"$\chi_{{gs}}$ = {REFERENCE['chi_gs']:g}")
+    axes[0, 1].set(title=rf"$\mathcal{{D}}$ = {REFERENCE['D']:g}")
+    axes[1, 0].set(ylabel=r"$\bar\sigma$")
+    for ax in axes[1]:
+        ax.set_xlabel(r"$\delta$")
+    axes[1, 1].text(0.02, 0.97, r"dotted: toy model (4.16)-(4.19), $M = 2/\mathcal{D}$, "
+                    r"$p_c^e = 0.3\chi_{gs}^{1.44}$", transform=axes[1, 1].transAxes, fontsize=7, va="top")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    cases = [dict(rows[n], name=n, toy=toys.get(n)) for n in sorted(rows, key=lambda n: (rows[n]["D"],
+                                                                                         rows[n]["chi_gs"]))]
+    return {"cases": cases,
+            "toy_mapping": "M = 2/D, p_ce = 0.3 chi_gs^1.44 (4.11)/(4.17), delta_g0 = run's Delta_g at t = 0"}
+
+
+# -- Fig 4.4 ---------------------------------------------------------------------------
+FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.6, retract_to=0.0)
+#: quick: the Fig 4.2 parameters (chi_gs = 1.5: collapse by delta ~ 0.25 instead of ~0.5)
+FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=0.27, retract_to=0.0)
+
+
+def _cases_4_4(quick):
+    q = FIG4_4_QUICK if quick else FIG4_4
+    return [_case("cycle", quick, q["delta_star"], D=q["D"], chi_gs=q["chi_gs"], retract_to=q["retract_to"])]
+
+
+def cycle_numbers(diag: cd.CollapseDiagnostics, reform_fraction=0.5):
+    """Collapse and re-formation of a compression-relaxation cycle (§4.2).
+
+    Collapse: delta_2 of the advance and sigma bar just before it (the end of the plateau).
+    Re-formation: the first retracting snapshot whose cavity exceeds ``reform_fraction``
+    times the initial one (the jump Delta_g -> ~Delta_g0 of Fig 4.4), its delta and the
+    sigma bar of the retracting snapshot just before it (the stress from which the jump
+    happens) and just after."""
+    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_size", "sigma_bar"))
+    retracting = np.concatenate([[False], np.diff(d) < 0])
+    out = dict(delta_collapse=None, sigma_collapse=None, delta_reform=None, sigma_reform=None,
+               sigma_after_reform=None, Delta_g_after_reform=None)
+    if math.isfinite(diag.delta_2):
+        i2 = int(np.flatnonzero(d == diag.delta_2)[0])
+        out.update(delta_collapse=float(diag.delta_2), sigma_collapse=float(sig[max(i2 - 1, 0)]))
+    back = np.flatnonzero(retracting & (cav > reform_fraction * cav[0]))
+    if back.size:
+        i = int(back[0])
+        out.update(delta_reform=float(d[i]), sigma_reform=float(sig[i - 1]),
+                   sigma_after_reform=float(sig[i]), Delta_g_after_reform=float(cav[i]))
+    return out
+
+
+def _plot_4_4(results, png):
+    import matplotlib.pyplot as plt
+    r = results["cycle"]
+    diag = cd.diagnose_collapse(r)
+    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_size", "sigma_bar"))
+    back = np.concatenate([[False], np.diff(d) < 0])
+    turn = int(np.argmax(d))
+    cyc = cycle_numbers(diag)
+    fig, axes = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    for ax, y, label in ((axes[0], cav, r"$\Delta_g$"), (axes[1], sig, r"$\bar\sigma$")):
+        ax.plot(d[:turn + 1], y[:turn + 1], "k-", lw=1.3, label="advancing")
+        ax.plot(d[turn:], y[turn:], "k--", lw=1.3, label="retracting")
+        ax.set_ylabel(label)
+    if cyc["delta_collapse"] is not None:
+        axes[1].plot(cyc["delta_collapse"], cyc["sigma_collapse"], "o", color="tab:red", label="collapse")
+    if cyc["delta_reform"] is not None:
+        axes[1].plot(cyc["delta_reform"], cyc["sigma_reform"], "s", color="tab:blue", label="re-formation")
+    axes[1].legend(fontsize=8)
+    axes[1].set_xlabel(r"$\delta$")
+    p = r.meta["parameters"]
+    axes[0].set_title(rf"$\mathcal{{D}}$ = {p['D']:g}, $\chi_{{gs}}$ = {p['chi_gs']:g}")
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    return dict(case_numbers(r), **cyc, retracting_snapshots=int(back.sum()),
+                Delta_g_final=float(cav[-1]), sigma_final=float(sig[-1]))
+
+
+# -- Fig 4.7 ---------------------------------------------------------------------------
+#: (a) chi_gs over D x chi_gsl; (b) chi_gl over D x chi_gs.  chi_gs from 0.75 (just above
+#: the ~0.5 below which no cavity forms) to 3; chi_gl from 3 (above the ~2 below which no
+#: cavity forms) to 10 (S_g bar -> 1).
+FIG4_7 = dict(a=dict(chi_gs=(0.75, 1.0, 1.5, 2.0, 2.5, 3.0), D=(0.35, 0.5, 0.65), chi_gsl=(1.0, 3.0, 5.0)),
+              b=dict(chi_gl=(3.0, 4.0, 5.0, 7.0, 10.0), D=(0.35, 0.5, 0.65), chi_gs=(1.5, 2.0, 2.5)))
+FIG4_7_QUICK = dict(a=dict(chi_gs=(1.0, 2.0), D=(0.5,), chi_gsl=(5.0,)),
+                    b=dict(chi_gl=(4.0, 7.0), D=(0.5,), chi_gs=(1.5,)))
+
+
+def fig4_7_delta_star(D, chi_gs, phi0=0.5, Delta_g0=0.18, margin=0.03):
+    """delta* of a Fig 4.7 run: the toy model's delta_2 (4.19) (M = 2/D, p_c^e of (4.11)) plus
+    ``margin``, capped at 0.85: far enough past the whole plateau, no further."""
+    d1, d2 = toy.simple_thresholds(2.0 / D, toy.plateau_stress_fit(chi_gs), Delta_g0, phi0)
+    return float(round(min(0.85, d2 + margin), 3))
+
+
+def _cases_4_7(quick):
+    q = FIG4_7_QUICK if quick else FIG4_7
+    cases = []
+    for c in q["a"]["chi_gs"]:
+        for D in q["a"]["D"]:
+            for g in q["a"]["chi_gsl"]:
+                cases.append(_case("a:" + _name(D, c, chi_gsl=g), quick, fig4_7_delta_star(D, c),
+                                   D=D, chi_gs=c, chi_gsl=g))
+    for gl in q["b"]["chi_gl"]:
+        for D in q["b"]["D"]:
+            for c in q["b"]["chi_gs"]:
+                cases.append(_case("b:" + _name(D, c, chi_gl=gl), quick, fig4_7_delta_star(D, c),
+                                   D=D, chi_gs=c, chi_gl=gl))
+    return cases
+
+
+def _plot_4_7(results, png):
+    import matplotlib.pyplot as plt
+    rows = {name: case_numbers(r) for name, r in results.items()}
+    a = [dict(rows[n], name=n) for n in sorted(rows) if n.startswith("a:")]
+    b = [dict(rows[n], name=n) for n in sorted(rows) if n.startswith("b:")]
+    nan = lambda v: math.nan if v is None else v
+    fa = power_law_fit([q["chi_gs"] for q in a], [nan(q["sigma_plat"]) for q in a])
+    fb = power_law_fit([q["chi_gl"] for q in b], [1.0 - nan(q["S_g_plat"]) for q in b])
+    fig, (axa, axb) = plt.subplots(1, 2, figsize=(10, 4))
+    groups_a = sorted({(q["D"], q["chi_gsl"]) for q in a})
+    for (D, g), c in zip(groups_a, _shades(len(groups_a), "viridis")):
+        pts = sorted((q["chi_gs"], nan(q["sigma_plat"])) for q in a if (q["D"], q["chi_gsl"]) == (D, g))
+        axa.plot(*zip(*pts), "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gsl}}$={g:g}")
+    xa = np.linspace(0.5, max(q["chi_gs"] for q in a) * 1.05, 200)
+    if math.isfinite(fa[0]):
+        axa.plot(xa, fa[0] * xa ** fa[1], "k-", lw=1.2, label=rf"fit {fa[0]:.3f} $\chi_{{gs}}^{{{fa[1]:.2f}}}$")
+    axa.plot(xa, [toy.plateau_stress_fit(v) for v in xa], color="0.5", ls="--", lw=1, label=r"(4.11): 0.3 $\chi_{gs}^{1.44}$")
+    axa.axvspan(0, 0.5, color="0.9")
+    axa.set(xlabel=r"$\chi_{gs}$", ylabel=r"$\bar\sigma_{plat}$", xlim=(0, xa[-1]), title="(a)")
+    axa.legend(fontsize=6)
+    groups_b = sorted({(q["D"], q["chi_gs"]) for q in b})
+    for (D, c_), c in zip(groups_b, _shades(len(groups_b), "plasma")):
+        pts = sorted((q["chi_gl"], nan(q["S_g_plat"])) for q in b if (q["D"], q["chi_gs"]) == (D, c_))
+        axb.plot(*zip(*pts), "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gs}}$={c_:g}")
+    xb = np.linspace(2.0, max(q["chi_gl"] for q in b) * 1.05, 200)
+    if math.isfinite(fb[0]):
+        axb.plot(xb, 1 - fb[0] * xb ** fb[1], "k-", lw=1.2,
+                 label=rf"fit 1 - {fb[0]:.3f} $\chi_{{gl}}^{{{fb[1]:.2f}}}$")
+    axb.plot(xb, 1 - 0.86 * xb ** -1.52, color="0.5", ls="--", lw=1, label=r"(4.12): 1 - 0.86 $\chi_{gl}^{-1.52}$")
+    axb.axvspan(0, 2.0, color="0.9")
+    axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$", xlim=(0, xb[-1]), title="(b)")
+    axb.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(png, dpi=150)
+    plt.close(fig)
+    return {"a": a, "b": b,
+            "fit_sigma_plat": {"coefficient": fa[0], "exponent": fa[1], "thesis": [0.3, 1.44],
+                               "form": "sigma_plat = c chi_gs^e"},
+            "fit_liquid_saturation": {"coefficient": fb[0], "exponent": fb[1], "thesis": [0.86, -1.52],
+                                      "form": "1 - S_g bar = c chi_gl^e"}}
+
+
+FIGURES.update({
+    "fig4_2": Figure("fig4_2", 4, "Snapshots of deformation-driven cavity collapse: phi_g, phi_s, d, sigma' "
+                     "against x = delta + (1 - delta) x*, piston marked", _cases_4_2, _plot_4_2),
+    "fig4_3": Figure("fig4_3", 4, "Cavity size and confining stress against piston position over D and "
+                     "chi_gs, with the toy model of §4.3.1", _cases_4_3, _plot_4_3),
+    "fig4_4": Figure("fig4_4", 4, "Compression-relaxation cycle (D = 0.5, chi_gs = 3): collapse and "
+                     "delayed re-formation", _cases_4_4, _plot_4_4),
+    "fig4_7": Figure("fig4_7", 4, "Plateau stress against chi_gs and invaded gas saturation against chi_gl, "
+                     "with power-law fits (4.11), (4.12)", _cases_4_7, _plot_4_7),
+})
+_figures.FIGURES.update(FIGURES)   # when this module was imported before cavities.figures

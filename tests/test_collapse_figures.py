@@ -1,0 +1,195 @@
+"""Chapter 4 simulation figures (Figs 4.2, 4.3, 4.4, 4.7; ``cavities.collapse_figures``).
+
+Fast tests check the helpers on constructed data; the quick figures run the ``collapse``
+scene (one worker process: the machine's cores are shared) and check physics that can fail
+(§4.1.2: constant cavity and rising stress before invasion, a plateau, sigma_plat rising with
+chi_gs and not with D, the pre-invasion stiffness 2/(D (1 - Delta_g0)) of (4.16) with M = 2/D;
+§4.2: re-formation at smaller delta and lower stress than the collapse; signs of the fit
+exponents of (4.11)-(4.12)) and compare their summaries with tests/reference/<id>_quick.json.
+
+Regression tolerance: runs are deterministic (direct LU, no noise) but the adaptive step
+sequence can change with another BLAS/SuperLU build, and the collapse delta_2 is only known
+to one snapshot spacing (delta*/40 in the quick runs); we allow 2 % relative on every number
+(sigma_plat moves by 0.2 % from 250 to 500 cells in docs/collapse.md, the differences the
+figures show are 20-100 %).  The quick figures are marked slow for now: each still takes minutes
+of collapse runs.  A missing reference file skips the comparison (and says how
+to make it) rather than inventing numbers.
+"""
+import concurrent.futures as cf
+import json
+import math
+import multiprocessing
+import os
+
+import numpy as np
+import pytest
+
+from cavities import collapse_figures as chf
+from cavities import figures, sweep
+from cavities.analysis import collapse_diagnostics as cd
+from cavities.analysis import toy
+from figure_regression import HERE, compare_nested
+
+REL = 0.02
+
+
+# -- fast: helpers --------------------------------------------------------------------
+def test_power_law_fit_recovers_a_power_law_and_ignores_undefined_points():
+    x = np.array([0.75, 1.0, 1.5, 2.0, 3.0, 4.0])
+    y = 0.3 * x**1.44
+    y[1] = np.nan  # a run without plateau
+    a, b = chf.power_law_fit(x, y)
+    assert a == pytest.approx(0.3, rel=1e-12) and b == pytest.approx(1.44, rel=1e-12)
+    assert all(math.isnan(v) for v in chf.power_law_fit([1.0], [2.0]))
+
+
+def test_toy_mapping_reproduces_the_fig4_9_settings():
+    """M = 2/D and p_c^e = 0.3 chi_gs^1.44: chi_gs = 1..2 give the p_c^e = 0.3..0.8 of Fig 4.9
+    (right; printed 0.3, 0.425, 0.55, 0.675, 0.8) to 0.02."""
+    pce = [chf.toy_mapping(0.5, c, 0.18, 0.5)["p_ce"] for c in (1.0, 1.25, 1.5, 1.75, 2.0)]
+    np.testing.assert_allclose(pce, [0.3, 0.425, 0.55, 0.675, 0.8], atol=0.02)
+    assert chf.toy_mapping(0.5, 1.5, 0.18, 0.5)["M"] == 4.0
+
+
+def test_fig4_7_delta_star_passes_the_toy_collapse():
+    """delta* lies past the toy model's delta_2 (4.19), which rises with chi_gs and D."""
+    for D in (0.35, 0.5, 0.65):
+        stars = [chf.fig4_7_delta_star(D, c) for c in (0.75, 1.5, 3.0)]
+        assert np.all(np.diff(stars) >= 0) and max(stars) <= 0.85
+        _, d2 = toy.simple_thresholds(2 / D, toy.plateau_stress_fit(1.5), 0.18, 0.5)
+        assert chf.fig4_7_delta_star(D, 1.5) > d2
+
+
+def _diag(delta, cavity, sigma, S=None, inv=math.nan, d2=math.nan):
+    n = len(delta)
+    S = [math.nan] * n if S is None else S
+    states = [cd.CollapseState(float(i), d, c, c, 0.0, s, g, 1.0, 1.0)
+              for i, (d, c, g, s) in enumerate(zip(delta, cavity, sigma, S))]
+    return cd.CollapseDiagnostics(states=states, delta_invaded=inv, delta_2=d2,
+                                  thresholds=dict(trim=0.15, invaded_min=0.04, solid_free=0.5, gas_rich=0.5))
+
+
+def test_plateau_window_and_cycle_numbers_on_a_constructed_cycle():
+    """A staircase cycle: invasion at 0.1, collapse at 0.2, retraction to 0 with the cavity
+    jumping back at 0.05 (hysteresis): with trim 0.15 the plateau window is [0.115, 0.185] and the cycle
+    numbers are those of the construction."""
+    up = np.round(np.arange(0, 0.3001, 0.01), 10)
+    down = up[::-1][1:]
+    delta = np.concatenate([up, down])
+    cavity = np.where(up < 0.2, 0.18 - np.clip(up - 0.1, 0, None) * 1.8, 0.0)
+    cavity = np.concatenate([cavity, np.where(down <= 0.05, 0.17, 0.0)])
+    sigma = np.concatenate([np.minimum(5 * up, 0.5) + np.where(up >= 0.2, 6 * (up - 0.2), 0),
+                            np.where(down <= 0.05, 5 * down, 6 * (down - 0.2) + 0.45)])
+    S = np.where((delta > 0.1) & (delta < 0.2), 0.9, np.nan)
+    diag = _diag(delta, cavity, sigma, S, inv=0.1, d2=0.2)
+    mask = chf.plateau_mask(diag)
+    assert np.allclose(delta[mask], np.round(np.arange(0.12, 0.1801, 0.01), 10))
+    assert chf.plateau_saturation(diag) == pytest.approx(0.9)
+    cyc = chf.cycle_numbers(diag)
+    assert cyc["delta_collapse"] == pytest.approx(0.2) and cyc["sigma_collapse"] == pytest.approx(0.5)
+    assert cyc["delta_reform"] == pytest.approx(0.05) and cyc["Delta_g_after_reform"] == pytest.approx(0.17)
+    assert cyc["sigma_reform"] == pytest.approx(6 * (0.06 - 0.2) + 0.45)
+
+
+@pytest.mark.parametrize("fig_id", ["fig4_2", "fig4_3", "fig4_4", "fig4_7"])
+def test_every_case_is_valid_before_work(fig_id):
+    """Full and quick case lists: distinct usable names, valid options (ParameterError first)."""
+    for quick in (True, False):
+        sweep._validate(figures.FIGURES[fig_id].cases(quick))
+    assert fig_id in figures.CHAPTERS[4]
+
+
+# -- quick figures ---------------------------------------------------------------------
+def _quick(fig_id, tmp_path):
+    """Run the quick cases on ONE worker process, then make the figure from the cache."""
+    with cf.ProcessPoolExecutor(1, initializer=sweep._init_worker,
+                                mp_context=multiprocessing.get_context("spawn")) as ex:
+        figures.compute(figures.FIGURES[fig_id], os.path.join(tmp_path, "quick", "data"), True,
+                        progress=False, executor=ex)
+    png = figures.make(fig_id, str(tmp_path), quick=True, progress=False)
+    assert os.path.getsize(png) > 10_000
+    base = os.path.join(tmp_path, "quick")
+    summary = json.load(open(os.path.join(base, f"{fig_id}.json")))
+    figures.replot(fig_id, base, quick=True)
+    assert json.load(open(os.path.join(base, f"{fig_id}.json"))) == summary
+    return summary
+
+
+def _against_reference(fig_id, summary):
+    path = os.path.join(HERE, "reference", f"{fig_id}_quick.json")
+    if not os.path.exists(path):
+        pytest.skip(f"no {path}: create it from a verified `figures.make({fig_id!r}, out, quick=True)`")
+    compare_nested(summary, json.load(open(path)), REL)
+
+
+def _stiffness(q):
+    return 2.0 / (q["D"] * (1.0 - q["Delta_g_start"]))
+
+
+@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+def test_fig4_2_quick(tmp_path):
+    s = _quick("fig4_2", tmp_path)
+    panels = s["panels"]
+    assert s["status"] == "complete" and len(panels) == 5
+    # pre-invasion (panels 1-2): cavity size about constant, stress rising at (4.16)'s stiffness
+    assert abs(panels[1]["Delta_g"] - panels[0]["Delta_g"]) < 0.05 * panels[0]["Delta_g"]
+    assert panels[0]["sigma_bar"] < panels[1]["sigma_bar"] < panels[2]["sigma_bar"]
+    assert s["pre_slope"] == pytest.approx(_stiffness(s), rel=0.25)
+    # invasion then collapse: a flat plateau between delta_1 and delta_2, cavity gone at the end
+    assert 0 < s["delta_1"] < s["delta_2"] <= 0.25
+    assert s["sigma_plat_spread"] < 0.05 * s["sigma_plat"]
+    assert panels[3]["Delta_g"] < panels[2]["Delta_g"] and panels[3]["B"] > panels[2]["B"]
+    assert abs(s["solid_drift"]) < 1e-8
+    _against_reference("fig4_2", s)
+
+
+@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+def test_fig4_3_quick(tmp_path):
+    s = _quick("fig4_3", tmp_path)
+    cases = {(q["D"], q["chi_gs"]): q for q in s["cases"]}
+    assert all(q["status"] == "complete" for q in cases.values())
+    # D controls the stiffness, not the plateau; chi_gs the plateau, not the stiffness (§4.1.2)
+    soft, ref, weak = cases[(0.5, 1.5)], cases[(0.35, 1.5)], cases[(0.5, 1.0)]
+    assert ref["pre_slope"] > soft["pre_slope"]
+    assert ref["sigma_plat"] == pytest.approx(soft["sigma_plat"], rel=0.1)
+    assert weak["sigma_plat"] < soft["sigma_plat"]
+    assert weak["pre_slope"] == pytest.approx(soft["pre_slope"], rel=0.15)
+    _against_reference("fig4_3", s)
+
+
+@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+def test_fig4_4_quick(tmp_path):
+    s = _quick("fig4_4", tmp_path)
+    assert s["status"] == "complete" and s["delta_collapse"] is not None
+    # hysteresis (§4.2): the cavity re-forms later on the way back, at a lower stress
+    assert s["delta_reform"] is not None and s["delta_reform"] < s["delta_collapse"]
+    assert s["sigma_reform"] < s["sigma_collapse"]
+    assert s["Delta_g_final"] > 0.5 * s["Delta_g_start"]
+    _against_reference("fig4_4", s)
+
+
+@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+def test_fig4_7_quick(tmp_path):
+    s = _quick("fig4_7", tmp_path)
+    assert s["fit_sigma_plat"]["exponent"] > 0           # plateau rises with chi_gs (4.11)
+    assert s["fit_liquid_saturation"]["exponent"] < 0    # residual liquid falls with chi_gl (4.12)
+    assert all(0.5 < q["S_g_plat"] < 1 for q in s["b"])
+    _against_reference("fig4_7", s)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("fig_id", ["fig4_2", "fig4_3", "fig4_4", "fig4_7"])
+def test_full_figure(fig_id, tmp_path):
+    """Full resolution (hours for fig4_7): the thesis's statements on the full runs."""
+    figures.make(fig_id, str(tmp_path), quick=False, progress=False)
+    s = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
+    if fig_id == "fig4_2":  # docs/collapse.md: 500 cells
+        assert s["delta_1"] == pytest.approx(0.1198, abs=2e-3) and s["delta_2"] == pytest.approx(0.2425, abs=3e-3)
+        assert s["sigma_plat"] == pytest.approx(0.5464, rel=5e-3)
+    elif fig_id == "fig4_3":
+        plat = [q["sigma_plat"] for q in s["cases"] if q["D"] == 0.5]
+        assert np.all(np.diff(plat) > 0)
+    elif fig_id == "fig4_4":
+        assert s["delta_reform"] < s["delta_collapse"] and s["sigma_reform"] < s["sigma_collapse"]
+    else:
+        assert s["fit_sigma_plat"]["exponent"] > 0 and s["fit_liquid_saturation"]["exponent"] < 0
