@@ -433,8 +433,7 @@ class ThreePhaseModel(Model):
         # Newton coefficients of the homogeneous potentials, per potential and unknown
         self.h = {mu: {v: self.coefficient() for v in ("phi_g", "phi", "d")} for mu in ("mu_g", "mu_l")}
         self.h_const = {mu: self.coefficient() for mu in ("mu_g", "mu_l")}
-        self._forms = physics.gradient_forms(p)
-        gradients = GradientPotentials(unknowns, self._forms,
+        gradients = GradientPotentials(unknowns, physics.gradient_forms(p),
                                        {mu: {v: self.h[mu][v] for v in unknowns} for mu in self.h})
         self._fluxes.append(gradients)
         self.gradients = gradients
@@ -507,8 +506,7 @@ class ThreePhaseModel(Model):
         for flux in self.flux.values():
             flux.scale = s
         self.damage.scale = s
-        self.gradients.forms = {name: ({k: s * c for k, c in Lf.items()}, {k: s * c for k, c in B.items()})
-                                for name, (Lf, B) in self._forms.items()}
+        self.gradients.scale = s
         u = self.domain.mapping_velocity(L, r)
         for name, flux in self.flux.items():
             flux.advection = u

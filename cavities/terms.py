@@ -185,12 +185,14 @@ class GradientPotentials:
 
     ``sources[name][v]``: the cell coefficient of an existing NewtonSourceTerm in v
     of potential ``name``'s equation, to which this term's source is added (the
-    owner sets its own part first, each sweep).
+    owner sets its own part first, each sweep).  ``scale`` multiplies every form (1/L*^2
+    on a piston-mapped mesh), as :class:`NewtonFlux`'s ``scale`` does its mobilities.
     """
 
-    def __init__(self, unknowns, forms, sources):
+    def __init__(self, unknowns, forms, sources, scale=1.0):
         self.unknowns = dict(unknowns)
         self.forms = dict(forms)
+        self.scale = scale
         self.sources = sources
         mesh = next(iter(self.unknowns.values())).mesh
         names = list(self.unknowns)
@@ -224,6 +226,7 @@ class GradientPotentials:
             S = {v: 0.0 for v in u}
             T = 0.0
             for (f, g), c in L.items():
+                c = self.scale * c
                 if f == "1":
                     D[g] = D[g] + c
                     T = T + c * lap[g]
@@ -234,6 +237,7 @@ class GradientPotentials:
                 S[g] = S[g] + c * lap[f]
                 T = T + c * u[f] * lap[g]
             for (f, g), c in B.items():
+                c = self.scale * c
                 U[f] = U[f] + c * grad[g]
                 S[f] = S[f] - c * lap[g]
                 U[g] = U[g] + c * grad[f]
