@@ -58,7 +58,7 @@ def build_parser():
     r = sub.add_parser("run", help="run a scene and save result.npz/result.json")
     r.add_argument("scene")
     r.add_argument("--preset")
-    r.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE")
+    r.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
     r.add_argument("--cells", type=int)
     r.add_argument("--t-end", type=float)
     r.add_argument("--times")
@@ -86,7 +86,7 @@ def build_parser():
     for name, text in calculators.items():
         c = sub.add_parser(name, help=text)
         c.add_argument("--preset")
-        c.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE")
+        c.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
         c.add_argument("--json", action="store_true", help="print one JSON object")
     return ap
 

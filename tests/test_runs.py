@@ -138,3 +138,10 @@ def test_our_flags_never_collide_with_fipy_flags():
         for a in action._actions:
             ours.update(s for s in a.option_strings if s.startswith("--"))
     assert not any(f in o or o in f for f in cli.FIPY_FLAGS for o in ours)
+
+
+def test_repeated_set_flags_accumulate():
+    # `--set a=1 --set b=2` must keep both (argparse's default for a repeated nargs="*"
+    # flag keeps only the last, which silently dropped settings).
+    args = cli.build_parser().parse_args(["run", "collapse", "--set", "D=0.3", "--set", "chi_gs=2", "Mr=3"])
+    assert cli._set_pairs(args.set) == {"D": 0.3, "chi_gs": 2, "Mr": 3}
