@@ -98,12 +98,15 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None):
     The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local
     process pool, or ``executor``: any concurrent.futures executor or a Dask
     client).  A cached case is reused when :func:`_matches` accepts it; failed
-    cases are rerun.  If any case fails, the others still finish and are saved,
+    cases are rerun; a case that another figure under ``data_dir`` has already run with the
+    same settings is copied from there.  If any case fails, the others still finish and are saved,
     then ``RunFailed`` names the failed ones."""
     from .sweep import run_sweep
 
+    # a run another figure of the same data folder already made (same settings) is copied
+    share = [os.path.join(data_dir, d) for d in sorted(os.listdir(data_dir))] if os.path.isdir(data_dir) else []
     results = run_sweep(fig.cases(quick), os.path.join(data_dir, fig.id), executor=executor,
-                        progress=progress, retry_failed=True)
+                        progress=progress, retry_failed=True, share=share)
     if results.failed:
         from .stepper import RunFailed  # FiPy is imported (cleanly) by run_sweep
         raise RunFailed("; ".join(f"{name}: {msg}" for name, msg in results.failed.items()),

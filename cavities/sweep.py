@@ -203,7 +203,26 @@ def _clock(seconds):
     return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
 
 
-def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, retry_failed=False):
+def _find_shared(case, share):
+    """A finished run of ``case``'s settings saved under any folder of ``share`` (each a
+    sweep folder: ``<dir>/<name>/result.json``), or None.  Only the JSON is read to match."""
+    for base in share:
+        if not os.path.isdir(base):
+            continue
+        for name in sorted(os.listdir(base)):
+            path = os.path.join(base, name)
+            try:
+                with open(os.path.join(path, "result.json")) as fh:
+                    meta = json.load(fh)
+            except (OSError, ValueError):
+                continue
+            if meta.get("status") in FINISHED_STATUSES and _settings_match(meta, case):
+                return path
+    return None
+
+
+def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, retry_failed=False,
+              share=()):
     """Run every case not already on disk, in parallel; returns a :class:`SweepResults`.
 
     ``cases``: :class:`cavities.figures.Case` objects with distinct names; each
@@ -214,6 +233,9 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     ``progress``: one line per finished case on stderr (count, elapsed, ETA)
     and a summary; ``False`` prints only the failed cases and RSS warnings, if any.
     ``retry_failed``: rerun cases saved as failed (default: report them again).
+    ``share``: other sweep folders; a case not cached in ``out_dir`` whose settings match a
+    finished run saved in one of them (under any name) is copied from there, not rerun
+    (figures that share a run, e.g. the reference case of Figs 4.2, 4.3 and 4.7).
     A KeyboardInterrupt stops the workers and is raised again; finished cases
     stay on disk and the next call resumes from them.
     """
@@ -227,7 +249,15 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
 
     found, todo, log = {}, [], {}
     for case in cases:
-        cached = _load(os.path.join(out_dir, case.name))
+        here = os.path.join(out_dir, case.name)
+        cached = _load(here)
+        if cached is None or not _settings_match(cached.meta, case):
+            source = _find_shared(case, [d for d in share if os.path.abspath(d) != os.path.abspath(out_dir)])
+            if source is not None:
+                shutil.rmtree(here, ignore_errors=True)
+                shutil.copytree(source, here)
+                say(f"sweep: {case.name}: same settings as {source}; copied")
+                cached = _load(here)
         if cached is None or not _settings_match(cached.meta, case):
             todo.append(case)
         elif cached.meta.get("status") in FINISHED_STATUSES:

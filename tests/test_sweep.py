@@ -129,6 +129,25 @@ def test_second_call_loads_from_cache(pooled):
         sweep.run_sweep(changed, out, executor=Forbidden(), progress=False)
 
 
+def test_a_run_with_the_same_settings_in_a_shared_folder_is_copied_not_rerun(pooled, tmp_path):
+    out, res, _ = pooled
+    # another sweep (another figure) asks for seed=1's settings under a different name
+    # and for one new case: only the new one runs, the other is copied, bit for bit
+    alias = Case("the same run", "gas-liquid", {"seed": 1}, cells=50, t_end=2e-5)
+    new = Case("new", "gas-liquid", {"seed": 11}, cells=50, t_end=2e-5)
+    runs = InProcess()
+    got = sweep.run_sweep([alias, new], str(tmp_path / "other"), executor=runs, progress=False,
+                          share=[out])
+    assert runs.submitted == ["new"]
+    assert same(got["the same run"], res["seed=1"]) and got.cached == ["the same run"]
+    assert os.path.exists(tmp_path / "other" / "the same run" / "result.npz")
+    # a case whose settings differ from every shared run is not matched
+    runs = InProcess()
+    sweep.run_sweep([Case("t", "gas-liquid", {"seed": 1}, cells=50, t_end=1e-5)],
+                    str(tmp_path / "third"), executor=runs, progress=False, share=[out])
+    assert runs.submitted == ["t"]
+
+
 def test_resume_computes_only_the_missing_cases(pooled, tmp_path):
     _, ref, _ = pooled
     out = str(tmp_path)
