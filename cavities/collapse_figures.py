@@ -8,8 +8,12 @@ plot reads the saved results and reports, through
 :func:`cavities.analysis.collapse_diagnostics.diagnose_collapse`, the numbers it shows
 (delta_1, delta_2, sigma_plat, S_g bar per case, fit coefficients, ...).
 
-The ``quick`` versions (tests, previews) run 100 cells at piston speed 1e-3 with fewer
-cases and smaller delta*; the full versions (500 cells, 1e-4) are what the thesis shows.
+The ``quick`` versions (previews, the slow regression tests) run fewer cases, to delta* =
+0.27 (past the Fig 4.2 collapse at 0.243) with 41 snapshots, at the full resolution and piston
+speed: a coarser mesh or a faster piston does not make a collapse run cheaper (docs/collapse.md,
+"Quick versions"), so quick saves cases, not resolution.  The quick cases of Figs 4.2, 4.3 and
+4.7 share their settings, so each is run once (``figures.compute`` copies a run another figure
+made with the same settings).
 """
 from __future__ import annotations
 
@@ -31,12 +35,11 @@ from .scenes import FIG4_2_DELTAS  # noqa: E402
 
 #: full resolution: the scene's own (500 cells, speed 1e-4 of the preset)
 FULL = dict(cells=500, set_values={})
-#: quick: 100 cells (dx = 0.01 = sqrt(Gamma): interfaces ~3 cells wide), piston 10x faster,
-#: fewer snapshots.  NOT yet verified to meet the ~60 s budget: measured on the loaded machine,
-#: this run's dt falls to ~3e-3 near delta = 0.067 (>80 s wall to get there); with Gamma = 4e-4
-#: the whole run to delta 0.3 took 219 s (266 steps), plateau 0.549 (full run: 0.546), but the
-#: wide interfaces make the cavity-size diagnostic drop to 0 early (delta_2 misdetected).
-QUICK = dict(cells=100, set_values={"piston_speed": 1e-3, "snapshots": 41})
+#: quick: the same resolution and speed (coarser meshes cost MORE sweeps: measured in
+#: docs/collapse.md), a shorter advance and fewer snapshots
+QUICK = dict(cells=500, set_values={"snapshots": 41})
+#: delta* of every quick case (Fig 4.2's delta_2 = 0.2425 plus a margin)
+QUICK_DELTA_STAR = 0.27
 
 
 def _case(name, quick, delta_star, **values):
@@ -78,6 +81,23 @@ def pre_invasion_slope(diag: cd.CollapseDiagnostics) -> float:
     return float(np.polyfit(d[pre], s[pre], 1)[0]) if pre.sum() >= 2 else math.nan
 
 
+#: window of the post-collapse slope: delta in (delta_2 + lo, delta_2 + hi] while advancing
+POST_COLLAPSE_WINDOW = (0.01, 0.06)
+
+
+def post_collapse_slope(diag: cd.CollapseDiagnostics, window=POST_COLLAPSE_WINDOW) -> float:
+    """d sigma bar/d delta just after the collapse (advancing piston), the regime §4.1.2 says
+    stiffens beyond the pre-invasion slope.  A fixed window past delta_2: late in a long
+    advance, dissolved gas compressed at the piston can separate (a jump in sigma bar)."""
+    d, s = diag.column("delta"), diag.column("sigma_bar")
+    if not math.isfinite(diag.delta_2):
+        return math.nan
+    advancing = np.concatenate([[True], np.diff(d) > 0])
+    turn = int(np.argmax(d))
+    sel = advancing & (np.arange(len(d)) <= turn) & (d > diag.delta_2 + window[0]) & (d <= diag.delta_2 + window[1])
+    return float(np.polyfit(d[sel], s[sel], 1)[0]) if sel.sum() >= 3 else math.nan
+
+
 def _nan_none(v):
     return None if v is None or not math.isfinite(v) else float(v)
 
@@ -93,6 +113,7 @@ def case_numbers(r) -> Dict:
                 sigma_plat_spread=_nan_none(diag.sigma_plat_spread),
                 S_g_plat=_nan_none(plateau_saturation(diag)),
                 pre_slope=_nan_none(pre_invasion_slope(diag)),
+                post_slope=_nan_none(post_collapse_slope(diag)),
                 delta_end=float(diag.states[-1].delta), status=r.meta["status"],
                 cells=r.meta["cells"], steps=r.meta["stats"]["steps"],
                 wall_time=r.meta.get("wall_time"))
@@ -126,7 +147,7 @@ def toy_curve(delta, settings):
 
 
 # -- Fig 4.2 ---------------------------------------------------------------------------
-FIG4_2_QUICK_DELTA_STAR = 0.25
+FIG4_2_QUICK_DELTA_STAR = QUICK_DELTA_STAR
 
 
 def _cases_4_2(quick):
@@ -171,7 +192,7 @@ def _plot_4_2(results, png):
 
 # -- Fig 4.3 ---------------------------------------------------------------------------
 FIG4_3 = dict(D=(0.2, 0.35, 0.5, 0.65, 0.8), chi_gs=(1.0, 1.25, 1.5, 1.75, 2.0), delta_star=0.4)
-FIG4_3_QUICK = dict(D=(0.35, 0.5), chi_gs=(1.0, 1.5), delta_star=0.25)
+FIG4_3_QUICK = dict(D=(0.35, 0.5), chi_gs=(1.0, 1.5), delta_star=QUICK_DELTA_STAR)
 REFERENCE = dict(D=0.5, chi_gs=1.5)  # the Fig 4.2 run (dashed black)
 
 
@@ -234,7 +255,7 @@ def _plot_4_3(results, png):
 # -- Fig 4.4 ---------------------------------------------------------------------------
 FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.6, retract_to=0.0)
 #: quick: the Fig 4.2 parameters (chi_gs = 1.5: collapse by delta ~ 0.25 instead of ~0.5)
-FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=0.27, retract_to=0.0)
+FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=QUICK_DELTA_STAR, retract_to=0.0)
 
 
 def _cases_4_4(quick):
@@ -299,8 +320,9 @@ def _plot_4_4(results, png):
 #: cavity forms) to 10 (S_g bar -> 1).
 FIG4_7 = dict(a=dict(chi_gs=(0.75, 1.0, 1.5, 2.0, 2.5, 3.0), D=(0.35, 0.5, 0.65), chi_gsl=(1.0, 3.0, 5.0)),
               b=dict(chi_gl=(3.0, 4.0, 5.0, 7.0, 10.0), D=(0.35, 0.5, 0.65), chi_gs=(1.5, 2.0, 2.5)))
-FIG4_7_QUICK = dict(a=dict(chi_gs=(1.0, 2.0), D=(0.5,), chi_gsl=(5.0,)),
-                    b=dict(chi_gl=(4.0, 7.0), D=(0.5,), chi_gs=(1.5,)))
+#: quick: two points per fit, three of the four runs shared with the quick Figs 4.2 and 4.3
+FIG4_7_QUICK = dict(a=dict(chi_gs=(1.0, 1.5), D=(0.5,), chi_gsl=(5.0,)),
+                    b=dict(chi_gl=(4.0, 5.0), D=(0.5,), chi_gs=(1.5,)), delta_star=QUICK_DELTA_STAR)
 
 
 def fig4_7_delta_star(D, chi_gs, phi0=0.5, Delta_g0=0.18, margin=0.03):
@@ -312,16 +334,17 @@ def fig4_7_delta_star(D, chi_gs, phi0=0.5, Delta_g0=0.18, margin=0.03):
 
 def _cases_4_7(quick):
     q = FIG4_7_QUICK if quick else FIG4_7
+    star = (lambda D, c: q["delta_star"]) if "delta_star" in q else fig4_7_delta_star
     cases = []
     for c in q["a"]["chi_gs"]:
         for D in q["a"]["D"]:
             for g in q["a"]["chi_gsl"]:
-                cases.append(_case("a:" + _name(D, c, chi_gsl=g), quick, fig4_7_delta_star(D, c),
+                cases.append(_case("a:" + _name(D, c, chi_gsl=g), quick, star(D, c),
                                    D=D, chi_gs=c, chi_gsl=g))
     for gl in q["b"]["chi_gl"]:
         for D in q["b"]["D"]:
             for c in q["b"]["chi_gs"]:
-                cases.append(_case("b:" + _name(D, c, chi_gl=gl), quick, fig4_7_delta_star(D, c),
+                cases.append(_case("b:" + _name(D, c, chi_gl=gl), quick, star(D, c),
                                    D=D, chi_gs=c, chi_gl=gl))
     return cases
 

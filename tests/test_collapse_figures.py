@@ -1,18 +1,21 @@
 """Chapter 4 simulation figures (Figs 4.2, 4.3, 4.4, 4.7; ``cavities.collapse_figures``).
 
-Fast tests check the helpers on constructed data; the quick figures run the ``collapse``
-scene (one worker process: the machine's cores are shared) and check physics that can fail
-(§4.1.2: constant cavity and rising stress before invasion, a plateau, sigma_plat rising with
-chi_gs and not with D, the pre-invasion stiffness 2/(D (1 - Delta_g0)) of (4.16) with M = 2/D;
-§4.2: re-formation at smaller delta and lower stress than the collapse; signs of the fit
-exponents of (4.11)-(4.12)) and compare their summaries with tests/reference/<id>_quick.json.
+Fast tests check the helpers on constructed data and re-plot each published figure from
+its committed full-resolution runs (figures/data/<id>/), checking the thesis's statements on
+what the diagnostics find: a collapse run costs >= 1300 sweeps (2-3 min) whatever the
+resolution (docs/collapse.md, "Quick versions"), too much to rerun in the default suite.
+The slow tests rerun: the quick figures (fewer cases, delta* = 0.27, same resolution) check
+physics that can fail (§4.1.2: constant cavity and rising stress before invasion, a plateau,
+sigma_plat rising with chi_gs and not with D, the pre-invasion stiffness 2/(D (1 - Delta_g0))
+of (4.16) with M = 2/D; §4.2: re-formation at smaller delta and lower stress than the
+collapse; signs of the fit exponents of (4.11)-(4.12)) and compare their summaries with
+tests/reference/<id>_quick.json; the full figures are rerun against figures/<id>.json.
 
 Regression tolerance: runs are deterministic (direct LU, no noise) but the adaptive step
 sequence can change with another BLAS/SuperLU build, and the collapse delta_2 is only known
 to one snapshot spacing (delta*/40 in the quick runs); we allow 2 % relative on every number
 (sigma_plat moves by 0.2 % from 250 to 500 cells in docs/collapse.md, the differences the
-figures show are 20-100 %).  The quick figures are marked slow for now: each still takes minutes
-of collapse runs.  A missing reference file skips the comparison (and says how
+figures show are 20-100 %).  A missing reference file skips the comparison (and says how
 to make it) rather than inventing numbers.
 """
 import concurrent.futures as cf
@@ -31,6 +34,8 @@ from cavities.analysis import toy
 from figure_regression import HERE, compare_nested
 
 REL = 0.02
+#: the committed full-resolution figures and their runs
+PUBLISHED = os.path.join(HERE, "..", "figures")
 
 
 # -- fast: helpers --------------------------------------------------------------------
@@ -126,7 +131,7 @@ def _stiffness(q):
     return 2.0 / (q["D"] * (1.0 - q["Delta_g_start"]))
 
 
-@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+@pytest.mark.slow  # minutes of collapse runs
 def test_fig4_2_quick(tmp_path):
     s = _quick("fig4_2", tmp_path)
     panels = s["panels"]
@@ -143,7 +148,7 @@ def test_fig4_2_quick(tmp_path):
     _against_reference("fig4_2", s)
 
 
-@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+@pytest.mark.slow  # minutes of collapse runs
 def test_fig4_3_quick(tmp_path):
     s = _quick("fig4_3", tmp_path)
     cases = {(q["D"], q["chi_gs"]): q for q in s["cases"]}
@@ -157,7 +162,7 @@ def test_fig4_3_quick(tmp_path):
     _against_reference("fig4_3", s)
 
 
-@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+@pytest.mark.slow  # minutes of collapse runs
 def test_fig4_4_quick(tmp_path):
     s = _quick("fig4_4", tmp_path)
     assert s["status"] == "complete" and s["delta_collapse"] is not None
@@ -168,7 +173,7 @@ def test_fig4_4_quick(tmp_path):
     _against_reference("fig4_4", s)
 
 
-@pytest.mark.slow  # the quick collapse runs still take minutes each (not yet within budget)
+@pytest.mark.slow  # minutes of collapse runs
 def test_fig4_7_quick(tmp_path):
     s = _quick("fig4_7", tmp_path)
     assert s["fit_sigma_plat"]["exponent"] > 0           # plateau rises with chi_gs (4.11)
@@ -177,19 +182,80 @@ def test_fig4_7_quick(tmp_path):
     _against_reference("fig4_7", s)
 
 
+def _without_costs(tree):
+    """A summary without the wall times and step counts (machine-dependent)."""
+    if isinstance(tree, dict):
+        return {k: _without_costs(v) for k, v in tree.items() if k not in ("wall_time", "steps", "caption", "figure")}
+    if isinstance(tree, list):
+        return [_without_costs(v) for v in tree]
+    return tree
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("fig_id", ["fig4_2", "fig4_3", "fig4_4", "fig4_7"])
-def test_full_figure(fig_id, tmp_path):
-    """Full resolution (hours for fig4_7): the thesis's statements on the full runs."""
+def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypatch):
+    """Full resolution, rerun from scratch (fig4_7: the grid of the published runs; the
+    default grid takes hours): every number of figures/<id>.json to REL."""
+    path = os.path.join(PUBLISHED, f"{fig_id}.json")
+    if not os.path.exists(path):
+        pytest.skip(f"{fig_id} is not published yet")
+    ref = json.load(open(path))
+    if fig_id == "fig4_7":
+        for part, keys in (("a", ("chi_gs", "D", "chi_gsl")), ("b", ("chi_gl", "D", "chi_gs"))):
+            grid = {k: tuple(sorted({q[k] for q in ref[part]})) for k in keys}
+            monkeypatch.setitem(chf.FIG4_7, part, grid)
     figures.make(fig_id, str(tmp_path), quick=False, progress=False)
-    s = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
-    if fig_id == "fig4_2":  # docs/collapse.md: 500 cells
-        assert s["delta_1"] == pytest.approx(0.1198, abs=2e-3) and s["delta_2"] == pytest.approx(0.2425, abs=3e-3)
-        assert s["sigma_plat"] == pytest.approx(0.5464, rel=5e-3)
-    elif fig_id == "fig4_3":
-        plat = [q["sigma_plat"] for q in s["cases"] if q["D"] == 0.5]
-        assert np.all(np.diff(plat) > 0)
-    elif fig_id == "fig4_4":
-        assert s["delta_reform"] < s["delta_collapse"] and s["sigma_reform"] < s["sigma_collapse"]
-    else:
-        assert s["fit_sigma_plat"]["exponent"] > 0 and s["fit_liquid_saturation"]["exponent"] < 0
+    got = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
+    compare_nested(_without_costs(got), _without_costs(ref), REL)
+
+
+# -- fast: the published runs, re-diagnosed ---------------------------------------------
+# Each collapse run costs >= 1300 sweeps at any resolution (docs/collapse.md, "Quick
+# versions"), so the default suite does not rerun them: it re-plots each figure from the
+# committed runs (figures/data/<id>/) and checks the thesis's statements on what the
+# diagnostics find, then the slow tests above and below rerun the cases.
+
+
+def _replot_published(fig_id, tmp_path):
+    import shutil
+    src = os.path.join(PUBLISHED, "data", fig_id)
+    if not os.path.isdir(src):
+        pytest.skip(f"{fig_id} has no committed runs")
+    shutil.copytree(src, os.path.join(tmp_path, "data", fig_id))
+    figures.replot(fig_id, str(tmp_path))
+    got = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
+    # the re-diagnosed numbers are the published ones (the diagnostics did not drift)
+    compare_nested(got, {k: v for k, v in json.load(open(os.path.join(PUBLISHED, f"{fig_id}.json"))).items()
+                         if k not in ("caption", "figure")}, 1e-9)
+    return got
+
+
+def test_fig4_3_published_runs_show_the_three_regimes_and_fit_4_11(tmp_path):
+    """§4.1.2 on the nine Fig 4.3 runs (500 cells, delta* = 0.4): sigma_plat independent of D
+    (spread < 2 %), rising with chi_gs as the thesis's fit (4.11) 0.3 chi_gs^1.44 (our fit to
+    the five D = 0.5 runs within 0.02 in the coefficient and 0.1 in the exponent); softer
+    packings invade later with a lower pre-invasion slope; the post-collapse slope exceeds the
+    pre-invasion one."""
+    s = _replot_published("fig4_3", tmp_path)
+    cases = {(q["D"], q["chi_gs"]): q for q in s["cases"]}
+    over_D = [cases[(D, 1.5)] for D in (0.2, 0.35, 0.5, 0.65, 0.8)]
+    plat = np.array([q["sigma_plat"] for q in over_D])
+    assert np.ptp(plat) < 0.02 * plat.mean()
+    assert np.all(np.diff([q["pre_slope"] for q in over_D]) < 0)
+    assert np.all(np.diff([q["delta_1"] for q in over_D]) > 0)
+    over_chi = [cases[(0.5, c)] for c in (1.0, 1.25, 1.5, 1.75, 2.0)]
+    a, b = chf.power_law_fit([q["chi_gs"] for q in over_chi], [q["sigma_plat"] for q in over_chi])
+    assert a == pytest.approx(0.3, abs=0.02) and b == pytest.approx(1.44, abs=0.1)
+    for q in s["cases"]:
+        assert q["post_slope"] > q["pre_slope"] and q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
+        assert q["delta_1"] < q["delta_2"] < q["delta_end"]
+
+
+def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
+    """docs/collapse.md: delta_1 = 0.1198, delta_2 = 0.2425, sigma_plat = 0.5464 (500 cells);
+    solid conserved to 1e-9, gas lost through the piston 6 % by delta = 0.3."""
+    s = _replot_published("fig4_2", tmp_path)
+    assert s["delta_1"] == pytest.approx(0.1198, abs=1e-3) and s["delta_2"] == pytest.approx(0.2425, abs=3e-3)
+    assert s["sigma_plat"] == pytest.approx(0.5464, rel=1e-3)
+    assert s["post_slope"] > s["pre_slope"] and abs(s["solid_drift"]) < 1e-9
+    assert 0.0 < s["gas_lost_fraction"] < 0.08
