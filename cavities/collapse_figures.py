@@ -150,8 +150,37 @@ def toy_curve(delta, settings):
 FIG4_2_QUICK_DELTA_STAR = QUICK_DELTA_STAR
 
 
+#: the quasi-static check of the full figure: the same run with the piston at half speed
+HALF_SPEED = "half speed"
+
+
 def _cases_4_2(quick):
-    return [_case("fig4_2", quick, FIG4_2_QUICK_DELTA_STAR if quick else 0.3)]
+    cases = [_case("fig4_2", quick, FIG4_2_QUICK_DELTA_STAR if quick else 0.3)]
+    if not quick:
+        from .scenes import preset
+        cases.append(_case(HALF_SPEED, quick, 0.3, piston_speed=0.5 * preset("fig4_2")[1]["piston_speed"]))
+    return cases
+
+
+def rate_difference(diag, diag_slow):
+    """The quasi-static check: sigma bar and Delta_g of two runs of one protocol at different
+    piston speeds, compared at the same piston positions (the slow run interpolated onto the
+    other's advancing snapshots): the largest differences, overall and on the plateau, and the
+    shifts of delta_1, delta_2 and sigma_plat."""
+    d, d_s = diag.column("delta"), diag_slow.column("delta")
+    out = {}
+    for key in ("sigma_bar", "cavity_size"):
+        diff = np.abs(diag.column(key) - np.interp(d, d_s, diag_slow.column(key)))
+        out[f"max_diff_{key}"] = float(diff.max())
+        plat = plateau_mask(diag)
+        out[f"max_diff_{key}_plateau"] = float(diff[plat].max()) if plat.any() else None
+        # away from the collapse jump (delta_2 +- 0.01), where a shift of one snapshot dominates
+        calm = ~(np.abs(d - diag.delta_2) <= 0.01) if math.isfinite(diag.delta_2) else np.ones(len(d), bool)
+        out[f"max_diff_{key}_off_collapse"] = float(diff[calm].max())
+    for key in ("delta_1", "delta_2", "sigma_plat"):
+        a, b = getattr(diag, key), getattr(diag_slow, key)
+        out[f"shift_{key}"] = float(b - a) if math.isfinite(a) and math.isfinite(b) else None
+    return out
 
 
 def _plot_4_2(results, png):
@@ -185,9 +214,13 @@ def _plot_4_2(results, png):
     fig.savefig(png, dpi=150)
     plt.close(fig)
     gas = diag.column("gas")
-    return dict(case_numbers(r), panels=panels,
-                solid_drift=float(np.ptp(diag.column("solid"))),
-                gas_lost_fraction=float((gas[0] - gas[-1]) / gas[0]))
+    out = dict(case_numbers(r), panels=panels,
+               solid_drift=float(np.ptp(diag.column("solid"))),
+               gas_lost_fraction=float((gas[0] - gas[-1]) / gas[0]))
+    if HALF_SPEED in results:
+        slow = results[HALF_SPEED]
+        out["half_speed"] = dict(case_numbers(slow), **rate_difference(diag, cd.diagnose_collapse(slow)))
+    return out
 
 
 # -- Fig 4.3 ---------------------------------------------------------------------------
@@ -258,9 +291,34 @@ FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.6, retract_to=0.0)
 FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=QUICK_DELTA_STAR, retract_to=0.0)
 
 
+#: §4.2's reversible case: the Fig 4.2 run advanced only to its penultimate panel (delta =
+#: 0.224, before the collapse at 0.2425), then retracted to 0
+FIG4_4_PARTIAL = dict(D=0.5, chi_gs=1.5, delta_star=0.224, retract_to=0.0)
+
+
 def _cases_4_4(quick):
     q = FIG4_4_QUICK if quick else FIG4_4
-    return [_case("cycle", quick, q["delta_star"], D=q["D"], chi_gs=q["chi_gs"], retract_to=q["retract_to"])]
+    cases = [_case("cycle", quick, q["delta_star"], D=q["D"], chi_gs=q["chi_gs"], retract_to=q["retract_to"])]
+    if not quick:
+        p = FIG4_4_PARTIAL
+        cases.append(_case("partial", quick, p["delta_star"], D=p["D"], chi_gs=p["chi_gs"],
+                           retract_to=p["retract_to"]))
+    return cases
+
+
+def branch_difference(diag: cd.CollapseDiagnostics):
+    """Reversibility of an advance-retract run: the retracting branch interpolated onto the
+    advancing snapshots' positions; the largest |difference| of Delta_g and sigma bar."""
+    d = diag.column("delta")
+    turn = int(np.argmax(d))
+    up, down = slice(0, turn + 1), slice(turn, None)
+    d_down = d[down][::-1]
+    keep = (d[up] >= d_down.min()) & (d[up] <= d_down.max())
+    out = {"delta_turn": float(d[turn])}
+    for key in ("cavity_size", "sigma_bar"):
+        y_up, y_down = diag.column(key)[up], diag.column(key)[down][::-1]
+        out[f"max_diff_{key}"] = float(np.max(np.abs(y_up[keep] - np.interp(d[up][keep], d_down, y_down))))
+    return out
 
 
 def cycle_numbers(diag: cd.CollapseDiagnostics, reform_fraction=0.5):
@@ -303,6 +361,16 @@ def _plot_4_4(results, png):
         axes[1].plot(cyc["delta_collapse"], cyc["sigma_collapse"], "o", color="tab:red", label="collapse")
     if cyc["delta_reform"] is not None:
         axes[1].plot(cyc["delta_reform"], cyc["sigma_reform"], "s", color="tab:blue", label="re-formation")
+    partial = None
+    if "partial" in results:
+        rp = results["partial"]
+        dp = cd.diagnose_collapse(rp)
+        pp = rp.meta["parameters"]
+        label = rf"partial ($\chi_{{gs}}$ = {pp['chi_gs']:g}, to $\delta$ = {dp.column('delta').max():.3g})"
+        for ax, key in ((axes[0], "cavity_size"), (axes[1], "sigma_bar")):
+            ax.plot(dp.column("delta"), dp.column(key), color="tab:orange", lw=1.0, label=label)
+        partial = dict(case_numbers(rp), **branch_difference(dp))
+        axes[0].legend(fontsize=7)
     axes[1].legend(fontsize=8)
     axes[1].set_xlabel(r"$\delta$")
     p = r.meta["parameters"]
@@ -310,8 +378,11 @@ def _plot_4_4(results, png):
     fig.tight_layout()
     fig.savefig(png, dpi=150)
     plt.close(fig)
-    return dict(case_numbers(r), **cyc, retracting_snapshots=int(back.sum()),
-                Delta_g_final=float(cav[-1]), sigma_final=float(sig[-1]))
+    out = dict(case_numbers(r), **cyc, retracting_snapshots=int(back.sum()),
+               Delta_g_final=float(cav[-1]), sigma_final=float(sig[-1]))
+    if partial is not None:
+        out["partial"] = partial
+    return out
 
 
 # -- Fig 4.7 ---------------------------------------------------------------------------

@@ -96,6 +96,29 @@ def test_plateau_window_and_cycle_numbers_on_a_constructed_cycle():
     assert cyc["sigma_reform"] == pytest.approx(6 * (0.06 - 0.2) + 0.45)
 
 
+def test_branch_and_rate_differences_on_constructed_runs():
+    """A retraction that retraces the advance differs by 0; one shifted by 0.01 in stress
+    differs by 0.01.  Two speeds whose stress curves differ by 0.02 on the plateau give 0.02
+    there, and shifted thresholds give the shifts."""
+    up = np.round(np.arange(0, 0.2001, 0.01), 10)
+    delta = np.concatenate([up, up[::-1][1:]])
+    cav = 0.18 - 0.5 * np.clip(delta - 0.1, 0, None)
+    sig = np.minimum(5 * delta, 0.5)
+    same_way = chf.branch_difference(_diag(delta, cav, sig))
+    assert same_way["max_diff_cavity_size"] == pytest.approx(0, abs=1e-12)
+    assert same_way["max_diff_sigma_bar"] == pytest.approx(0, abs=1e-12) and same_way["delta_turn"] == 0.2
+    back = np.arange(len(delta)) > int(np.argmax(delta))
+    shifted = chf.branch_difference(_diag(delta, cav, sig + 0.01 * back))
+    assert shifted["max_diff_sigma_bar"] == pytest.approx(0.01)
+    fast = _diag(up, cav[:len(up)], sig[:len(up)], inv=0.1, d2=0.3)
+    slow = _diag(up, cav[:len(up)], sig[:len(up)] + 0.02 * (up > 0.1), inv=0.1, d2=0.3)
+    fast.delta_1, slow.delta_1 = 0.1, 0.104
+    fast.sigma_plat, slow.sigma_plat = 0.5, 0.52
+    rd = chf.rate_difference(fast, slow)
+    assert rd["max_diff_sigma_bar_plateau"] == pytest.approx(0.02) and rd["max_diff_cavity_size"] == 0
+    assert rd["shift_delta_1"] == pytest.approx(0.004) and rd["shift_sigma_plat"] == pytest.approx(0.02)
+
+
 @pytest.mark.parametrize("fig_id", ["fig4_2", "fig4_3", "fig4_4", "fig4_7"])
 def test_every_case_is_valid_before_work(fig_id):
     """Full and quick case lists: distinct usable names, valid options (ParameterError first)."""
