@@ -159,7 +159,30 @@ def _cases_4_2(quick):
     if not quick:
         from .scenes import preset
         cases.append(_case(HALF_SPEED, quick, 0.3, piston_speed=0.5 * preset("fig4_2")[1]["piston_speed"]))
+        cases.append(_case(NO_TERNARY, quick, 0.3, chi_gsl=0.0))
     return cases
+
+
+#: §4.1.3's contrast: the Fig 4.2 run without the ternary interaction (no staircase)
+NO_TERNARY = "chi_gsl=0"
+
+
+def _slope_on(ref: cd.CollapseDiagnostics, other: cd.CollapseDiagnostics):
+    """d sigma bar/d delta of ``other`` over the plateau window of ``ref`` (0 on a plateau)."""
+    plat = plateau_mask(ref)
+    if plat.sum() < 3:
+        return None
+    d = ref.column("delta")[plat]
+    return float(np.polyfit(d, np.interp(d, other.column("delta"), other.column("sigma_bar")), 1)[0])
+
+
+def gas_spread(r, packing_solid=0.3, gas_level=0.1):
+    """Per snapshot: the fraction of the packing (phi_s > ``packing_solid``) where phi_g >
+    ``gas_level``: the invaded region of a compact staircase (§4.1.3) is a small part of it,
+    gas that spreads through the pore space fills it."""
+    phi_s, phi_g = 1.0 - np.asarray(r["phi"]), np.asarray(r["phi_g"])
+    packing = phi_s > packing_solid
+    return ((packing & (phi_g > gas_level)).sum(axis=1) / np.maximum(packing.sum(axis=1), 1)).astype(float)
 
 
 def rate_difference(diag, diag_slow):
@@ -217,6 +240,18 @@ def _plot_4_2(results, png):
     out = dict(case_numbers(r), panels=panels,
                solid_drift=float(np.ptp(diag.column("solid"))),
                gas_lost_fraction=float((gas[0] - gas[-1]) / gas[0]))
+    spread = gas_spread(r)
+    out["gas_spread_max"] = float(spread[diag.column("delta") <= (diag.delta_2 if math.isfinite(diag.delta_2)
+                                                                   else np.inf)].max())
+    if NO_TERNARY in results:
+        rn = results[NO_TERNARY]
+        dn = cd.diagnose_collapse(rn)
+        sn = gas_spread(rn)
+        out["chi_gsl_0"] = dict(case_numbers(rn), gas_spread_max=float(sn.max()),
+                                gas_spread_at_ref_delta_2=float(np.interp(diag.delta_2, dn.column("delta"), sn))
+                                if math.isfinite(diag.delta_2) else None,
+                                slope_on_ref_plateau=_slope_on(diag, dn))
+        out["slope_on_plateau"] = _slope_on(diag, diag)
     if HALF_SPEED in results:
         slow = results[HALF_SPEED]
         out["half_speed"] = dict(case_numbers(slow), **rate_difference(diag, cd.diagnose_collapse(slow)))
