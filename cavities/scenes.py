@@ -54,6 +54,9 @@ class Scene:
     #: ``times_from_options(options, t_end) -> times`` used when no times are given
     t_end_from_options: Optional[Callable] = None
     times_from_options: Optional[Callable] = None
+    #: optional ``check(params, options)``: raises ParameterError for settings that are each
+    #: in range but not together (called by :func:`setup`, before any work)
+    check: Optional[Callable] = None
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -329,13 +332,24 @@ def collapse_initial_state(x, p, o):
     return phi_g, phi, phi.copy()
 
 
-def _build_collapse(scene, domain, p, o):
+def _check_collapse(p, o):
     if p.Q0 != 0:
         raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'collapse' "
                              "(the impermeable right wall fixes q = 0, §4.1.1)")
     if not o["floor"] < p.phi0 - o["floor"]:
         raise ParameterError(f"floor = {o['floor']!r} is outside the allowed range (0, phi0/2) = "
                              f"(0, {p.phi0 / 2:g})")
+    # the piston cannot squeeze the solid into less than its own volume: x in [delta, 1]
+    # must hold the solid of the initial state, (1 - phi0)(1 - Delta_g0) + floor Delta_g0
+    solid = (1.0 - p.phi0) * (1.0 - o["Delta_g0"]) + o["floor"] * o["Delta_g0"]
+    if not o["delta_star"] < 1.0 - solid:
+        raise ParameterError(
+            f"delta_star = {o['delta_star']!r} is outside the allowed range [0, {1.0 - solid:.4g}) for "
+            f"phi0 = {p.phi0:g}, Delta_g0 = {o['Delta_g0']:g}: the solid (volume {solid:.4g}) cannot be "
+            "compressed into less than its own volume")
+
+
+def _build_collapse(scene, domain, p, o):
     phi_g, phi, d = collapse_initial_state(domain.x, p, o)
     return models.ThreePhaseModel(domain, p, o, phi_g, phi, d_init=d)
 
@@ -346,6 +360,7 @@ _register(Scene(
     equations="(2.36)-(2.45) mapped: (4.1)-(4.10)",
     preset="fig4_2",
     domain=lambda n, o: domains.PistonMapped1D(n, collapse_schedule(o)),
+    check=_check_collapse,
     options={"Delta_g0": Option(0.18, Range(0.0, 0.9, open_lo=True), "initial cavity size (4.10)"),
              "piston_speed": Option(1e-4, Range(0.0, 0.1, open_lo=True), "piston speed delta_dot"),
              "delta_star": Option(0.3, Range(0.0, 0.9), "maximum piston displacement delta*"),
@@ -398,4 +413,6 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
     for t in times:
         check("times", t, Range(0.0, t_end))
     scene.stepper_options(options)  # validates step options now
+    if scene.check is not None:
+        scene.check(params, options)
     return scene, params, options, int(cells), float(t_end), times

@@ -47,7 +47,12 @@ def test_scene_computes_t_end_and_rejects_bad_options_before_work():
         with pytest.raises(ParameterError, match="outside the allowed range"):
             scenes.setup("collapse", set_values=bad)
     with pytest.raises(ParameterError, match="Q0"):
-        runner.run("collapse", cells=16, set_values={"Q0": 0.1}, progress=False)
+        scenes.setup("collapse", set_values={"Q0": 0.1})
+    # each in range, not together: the piston would squeeze the solid below its own volume,
+    # (1 - phi0)(1 - Delta_g0) + floor Delta_g0 = 0.4118 of the domain for the preset
+    with pytest.raises(ParameterError, match=r"delta_star = 0.6 is outside the allowed range \[0, 0.5882\)"):
+        scenes.setup("collapse", set_values={"delta_star": 0.6})
+    scenes.setup("collapse", set_values={"delta_star": 0.6, "Delta_g0": 0.3})  # more room: 0.643
 
 
 # -- the mapping kinematics: a profile at rest in x, seen on the moving x* mesh -------
