@@ -180,6 +180,7 @@ class Stepper:
         prev = start
         residual = math.nan
         last_change = math.inf
+        n_damped = 0
         for sweep in range(1, o.max_sweeps + 1):
             before = m.get_state() if o.damping else None
             residual = float(m.sweep(dt, self.solver))
@@ -188,6 +189,7 @@ class Stepper:
             else:
                 m.check_admissible()
                 damped = False
+            n_damped += bool(damped)
             new = m.evolved_values()
             change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
             prev = new
@@ -206,7 +208,10 @@ class Stepper:
                         raise _NoConvergence(f"time error {err:.3g} > 1")
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
             last_change = change
-        raise _NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g})")
+        # a damped update never counts as converged: say so, a tiny update is then not the issue
+        # (after a colon: the rejection category, the text before it, stays the same)
+        damped_note = (f": {n_damped} of them damped to keep the fractions in (0, 1)" if n_damped else "")
+        raise _NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g}){damped_note}")
 
     def step(self, dt_limit=math.inf):
         """Advance by one accepted step (at most ``dt_limit``)."""

@@ -145,3 +145,38 @@ def test_repeated_set_flags_accumulate():
     # flag keeps only the last, which silently dropped settings).
     args = cli.build_parser().parse_args(["run", "collapse", "--set", "D=0.3", "--set", "chi_gs=2", "Mr=3"])
     assert cli._set_pairs(args.set) == {"D": 0.3, "chi_gs": 2, "Mr": 3}
+
+
+class _PinnedAtTheEdge:
+    """A one-cell 'model' whose every sweep tries to push its fraction to 1: each update is
+    damped back inside (0, 1), so no sweep may count as converged, however small it gets."""
+
+    evolved = ("f",)
+
+    def __init__(self):
+        self.f = np.array([0.999])
+
+    def update_old(self): pass
+    def set_time(self, t, dt=None): pass
+    def limited_fields(self): return ("f",)
+    def evolved_values(self): return {"f": self.f.copy()}
+    def get_state(self): return {"f": self.f.copy()}
+    def set_state(self, state, old=True): self.f = state["f"].copy()
+
+    def sweep(self, dt, solver):
+        self.f = self.f + 2 * (1.0 - self.f)  # overshoots 1 by as much as it was below it
+        return 0.0
+
+    def check_admissible(self):
+        from cavities.models import InadmissibleState
+        if not (0 < self.f[0] < 1):
+            raise InadmissibleState("f left (0, 1)")
+
+
+def test_a_step_whose_updates_are_all_damped_fails_saying_so():
+    from cavities.stepper import StepperOptions
+    st = Stepper(_PinnedAtTheEdge(), StepperOptions(damping=True, max_sweeps=4, max_failures=2, dt0=1.0),
+                 solver=object())
+    with pytest.raises(RunFailed, match=r"no convergence in 4 sweeps \(update .*\): 4 of them damped"):
+        st.step()
+    assert st.stats.reasons == {"no convergence in # sweeps (update #)": 2}  # the category is unchanged
