@@ -144,6 +144,8 @@ def _quick(fig_id, tmp_path):
 
 
 def _against_reference(fig_id, summary):
+    """The reference holds every number of the quick summary except the costs (wall time,
+    steps) and the round-off-level ones (solid drift, plateau spread: asserted by physics)."""
     path = os.path.join(HERE, "reference", f"{fig_id}_quick.json")
     if not os.path.exists(path):
         pytest.skip(f"no {path}: create it from a verified `figures.make({fig_id!r}, out, quick=True)`")
