@@ -73,11 +73,13 @@ def plateau_saturation(diag: cd.CollapseDiagnostics) -> float:
 
 
 def pre_invasion_slope(diag: cd.CollapseDiagnostics) -> float:
-    """d sigma bar/d delta on delta in [d_inv/4, 3 d_inv/4] (the fit behind delta_1)."""
+    """d sigma bar/d delta on delta in [d_inv/4, 3 d_inv/4] of the advance (the fit behind
+    delta_1; a retraction's snapshots are not part of it)."""
     d, s = diag.column("delta"), diag.column("sigma_bar")
     if not math.isfinite(diag.delta_invaded):
         return math.nan
-    pre = (d >= 0.25 * diag.delta_invaded) & (d <= 0.75 * diag.delta_invaded)
+    advance = np.arange(len(d)) <= int(np.argmax(d))
+    pre = advance & (d >= 0.25 * diag.delta_invaded) & (d <= 0.75 * diag.delta_invaded)
     return float(np.polyfit(d[pre], s[pre], 1)[0]) if pre.sum() >= 2 else math.nan
 
 
