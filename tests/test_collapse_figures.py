@@ -284,3 +284,17 @@ def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
     assert s["sigma_plat"] == pytest.approx(0.5464, rel=1e-3)
     assert s["post_slope"] > s["pre_slope"] and abs(s["solid_drift"]) < 1e-9
     assert 0.0 < s["gas_lost_fraction"] < 0.08
+
+
+def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path):
+    """Fig 4.7 (the committed D = 0.5 lines): our power law for sigma_plat within 0.03 of
+    (4.11)'s coefficient and 0.1 of its exponent; S_g bar rising with chi_gl towards 1 (the
+    sign of (4.12)'s exponent; its size differs: docs/collapse.md); the plateau flat on every run."""
+    s = _replot_published("fig4_7", tmp_path)
+    fa, fb = s["fit_sigma_plat"], s["fit_liquid_saturation"]
+    assert fa["coefficient"] == pytest.approx(0.3, abs=0.03) and fa["exponent"] == pytest.approx(1.44, abs=0.1)
+    b = sorted(s["b"], key=lambda q: q["chi_gl"])
+    S = [q["S_g_plat"] for q in b]
+    assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1 and fb["exponent"] < -1
+    for q in s["a"] + s["b"]:
+        assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
