@@ -284,6 +284,15 @@ def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
     assert s["sigma_plat"] == pytest.approx(0.5464, rel=1e-3)
     assert s["post_slope"] > s["pre_slope"] and abs(s["solid_drift"]) < 1e-9
     assert 0.0 < s["gas_lost_fraction"] < 0.08
+    # the quasi-static limit: at half the piston speed sigma bar(delta) moves by < 1e-3
+    half = s["half_speed"]
+    assert half["max_diff_sigma_bar"] < 1e-3 and abs(half["shift_sigma_plat"]) < 1e-3
+    assert abs(half["shift_delta_2"]) <= 0.0025  # one snapshot spacing
+    # §4.1.3: with chi_gsl = 0 the invading gas spreads through the whole packing and the
+    # stress keeps rising where the chi_gsl = 5 run has its plateau; with it, gas stays compact
+    none = s["chi_gsl_0"]
+    assert none["gas_spread_max"] > 0.95 and s["gas_spread_max"] < 0.6
+    assert none["slope_on_ref_plateau"] > 0.25 * none["pre_slope"] and abs(s["slope_on_plateau"]) < 0.01
 
 
 def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path):
