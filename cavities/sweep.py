@@ -221,6 +221,17 @@ def _find_shared(case, share):
     return None
 
 
+def _signature(case):
+    """What a run computes, whatever the case is called: the resolved scene, preset,
+    parameters, options, resolution, end time and output times."""
+    from . import scenes
+    from .results import _jsonable
+    scene, params, options, cells, t_end, times = scenes.setup(case.scene, case.preset, case.set_values,
+                                                               case.cells, case.t_end, case.times)
+    return json.dumps(_jsonable([scene.name, case.preset or scene.preset, params.as_dict(), options,
+                                 cells, t_end, list(times)]), sort_keys=True, default=repr)
+
+
 def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, retry_failed=False,
               share=()):
     """Run every case not already on disk, in parallel; returns a :class:`SweepResults`.
@@ -235,7 +246,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     ``retry_failed``: rerun cases saved as failed (default: report them again).
     ``share``: other sweep folders; a case not cached in ``out_dir`` whose settings match a
     finished run saved in one of them (under any name) is copied from there, not rerun
-    (figures that share a run, e.g. the reference case of Figs 4.2, 4.3 and 4.7).
+    (figures that share a run, e.g. the reference case of Figs 4.2, 4.3 and 4.7).  Cases of
+    this sweep with the same settings under different names run once; the others are copies.
     A KeyboardInterrupt stops the workers and is raised again; finished cases
     stay on disk and the next call resumes from them.
     """
@@ -267,6 +279,15 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         else:
             found[case.name] = cached
     n_cached_failed = sum(r.meta.get("status") == "failed" for r in found.values())
+    # the same run under several names: run the first, copy it to the others when it is done
+    copies, first_of = {}, {}
+    for case in list(todo):
+        sig = _signature(case)
+        if sig in first_of:
+            copies.setdefault(first_of[sig], []).append(case)
+            todo.remove(case)
+        else:
+            first_of[sig] = case.name
 
     own = executor is None and bool(todo)
     label = ""
@@ -313,6 +334,14 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
             log[case.name] = {"source": "run", "status": res.meta.get("status"),
                               "message": res.meta.get("message", ""), "wall_time": wall,
                               "peak_rss_mib": rss.get(case.name), "pid": info.get("pid")}
+            for dup in copies.get(case.name, ()):
+                here = os.path.join(out_dir, dup.name)
+                shutil.rmtree(here, ignore_errors=True)
+                if os.path.isdir(info.get("out", "")):
+                    shutil.copytree(info["out"], here)
+                computed[dup.name] = _load(here) or res
+                log[dup.name] = dict(log[case.name], source=f"copy of {case.name} (same settings)")
+                say(f"sweep: {dup.name}: same settings as {case.name}; copied")
     except KeyboardInterrupt:
         for fut in futures:
             fut.cancel()

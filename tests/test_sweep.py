@@ -148,6 +148,19 @@ def test_a_run_with_the_same_settings_in_a_shared_folder_is_copied_not_rerun(poo
     assert runs.submitted == ["t"]
 
 
+def test_cases_with_the_same_settings_in_one_sweep_run_once(pooled, tmp_path):
+    _, res, _ = pooled
+    twins = [Case("first", "gas-liquid", {"seed": 2}, cells=50, t_end=2e-5),
+             Case("again", "gas-liquid", {"seed": 2, "phi_g0": 0.55}, cells=50, t_end=2e-5)]  # 0.55: the default
+    runs = InProcess()
+    got = sweep.run_sweep(twins, str(tmp_path), executor=runs, progress=False)
+    assert runs.submitted == ["first"]
+    assert same(got["again"], got["first"]) and same(got["first"], res["seed=2"])
+    assert os.path.exists(tmp_path / "again" / "result.npz")
+    log = json.load(open(tmp_path / "sweep.json"))["cases"]
+    assert log["again"]["source"].startswith("copy of first")
+
+
 def test_resume_computes_only_the_missing_cases(pooled, tmp_path):
     _, ref, _ = pooled
     out = str(tmp_path)
