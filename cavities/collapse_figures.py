@@ -323,9 +323,12 @@ def _plot_4_3(results, png):
 
 
 # -- Fig 4.4 ---------------------------------------------------------------------------
-#: delta* = 0.45: past the collapse (delta_2 ~ 0.37 at chi_gs = 3) and well short of the
-#: full compaction at delta = 0.588 (the solid's own volume; delta* = 0.6 is rejected)
-FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.45, retract_to=0.0)
+#: delta* = 0.40: past the collapse (delta_2 = 0.3675 at chi_gs = 3) while liquid-saturated
+#: packing still separates the invaded gas from the piston.  Further (0.45) the gas reaches
+#: the piston, and on retraction (4.5) draws fluid in at the boundary cell's composition:
+#: gas (the run's gas total went from 0.13 to 0.52 and no cavity re-formed).  The full
+#: compaction at delta = 0.588 (the solid's own volume) is rejected by the scene.
+FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.40, retract_to=0.0)
 #: quick: the Fig 4.2 parameters (chi_gs = 1.5: collapse by delta ~ 0.25 instead of ~0.5)
 FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=QUICK_DELTA_STAR, retract_to=0.0)
 

@@ -307,3 +307,17 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
     assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1 and fb["exponent"] < -1
     for q in s["a"] + s["b"]:
         assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
+
+
+def test_fig4_4_published_runs_show_hysteresis_and_a_reversible_partial_cycle(tmp_path):
+    """§4.2 on the committed Fig 4.4 runs: after complete collapse the cavity re-forms on
+    retraction suddenly, at a smaller delta and a lower stress than it collapsed, back to
+    about its initial size; the cycle stopped before the collapse (delta* = 0.224) retraces
+    its advance (Delta_g within 5e-3, sigma bar within 0.01; measured 1.2e-3 and 4.6e-3)."""
+    s = _replot_published("fig4_4", tmp_path)
+    assert s["delta_collapse"] is not None and s["delta_reform"] is not None
+    assert s["delta_reform"] < s["delta_collapse"] and s["sigma_reform"] < s["sigma_collapse"]
+    assert s["Delta_g_after_reform"] > 0.8 * s["Delta_g_start"]
+    part = s["partial"]
+    assert part["delta_2"] is None and part["delta_turn"] == pytest.approx(0.224)
+    assert part["max_diff_cavity_size"] < 5e-3 and part["max_diff_sigma_bar"] < 0.01
