@@ -244,8 +244,8 @@ def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypa
 def _replot_published(fig_id, tmp_path):
     import shutil
     src = os.path.join(PUBLISHED, "data", fig_id)
-    if not os.path.isdir(src):
-        pytest.skip(f"{fig_id} has no committed runs")
+    if not (os.path.isdir(src) and os.path.exists(os.path.join(PUBLISHED, f"{fig_id}.json"))):
+        pytest.skip(f"{fig_id} is not published yet (figures/{fig_id}.json and its runs)")
     shutil.copytree(src, os.path.join(tmp_path, "data", fig_id))
     figures.replot(fig_id, str(tmp_path))
     got = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
