@@ -72,6 +72,9 @@ def build_parser():
     f.add_argument("--quick", action="store_true", help="low-resolution preview")
     f.add_argument("--out", default="figures")
     f.add_argument("--quiet", action="store_true")
+    f.add_argument("--cases", nargs="+", metavar="PATTERN",
+                   help="compute only the cases whose names match these shell patterns; "
+                        "plot from all the figure's cases on disk")
     p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
     p.add_argument("id")
     p.add_argument("--quick", action="store_true")
@@ -167,7 +170,8 @@ def main(argv=None):
                               "wall_time": round(m["wall_time"], 3), **m["stats"]}))
         elif args.command == "figure":
             from . import figures
-            print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet))
+            print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,
+                               cases=args.cases))
         elif args.command == "replot":
             from . import figures
             base = os.path.join(args.out, "quick") if args.quick else args.out

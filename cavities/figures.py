@@ -92,8 +92,22 @@ def _matches(meta, case):
             and all(params.get(k, opts.get(k)) == v for k, v in case.set_values.items()))
 
 
-def compute(fig, data_dir, quick=False, progress=True, executor=None):
-    """Run (or reuse) every case of ``fig``; returns {case name: Result}.
+def select_cases(cases, patterns):
+    """The cases whose names match any of the shell-style ``patterns`` (all if none); a
+    pattern that matches no case is an error that lists the case names."""
+    import fnmatch
+    if not patterns:
+        return list(cases)
+    for pat in patterns:
+        if not any(fnmatch.fnmatchcase(c.name, pat) for c in cases):
+            raise ParameterError(f"cases={pat!r} matches no case; the cases are: "
+                                 + ", ".join(c.name for c in cases))
+    return [c for c in cases if any(fnmatch.fnmatchcase(c.name, pat) for pat in patterns)]
+
+
+def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None):
+    """Run (or reuse) every case of ``fig`` (or those matching the name patterns ``cases``);
+    returns {case name: Result}.
 
     The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local
     process pool, or ``executor``: any concurrent.futures executor or a Dask
@@ -105,7 +119,7 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None):
 
     # a run another figure of the same data folder already made (same settings) is copied
     share = [os.path.join(data_dir, d) for d in sorted(os.listdir(data_dir))] if os.path.isdir(data_dir) else []
-    results = run_sweep(fig.cases(quick), os.path.join(data_dir, fig.id), executor=executor,
+    results = run_sweep(select_cases(fig.cases(quick), cases), os.path.join(data_dir, fig.id), executor=executor,
                         progress=progress, retry_failed=True, share=share)
     if results.failed:
         from .stepper import RunFailed  # FiPy is imported (cleanly) by run_sweep
@@ -114,8 +128,10 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None):
     return dict(results)
 
 
-def make(fig_id, out_dir="figures", quick=False, progress=True):
-    """Compute and plot one figure; returns the path of the PNG."""
+def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None):
+    """Compute and plot one figure; returns the path of the PNG.  With ``cases`` (shell-style
+    name patterns) only the matching cases are computed, and the figure is plotted from every
+    case on disk: a large sweep can be filled in a part at a time."""
     if fig_id not in FIGURES:
         raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
     fig = FIGURES[fig_id]
@@ -129,8 +145,8 @@ def make(fig_id, out_dir="figures", quick=False, progress=True):
                     wall_time=time.perf_counter() - t0)
         save_data(os.path.join(base, "data", fig_id), arrays, meta)
         return replot(fig_id, base, quick=quick)
-    results = compute(fig, os.path.join(base, "data"), quick, progress)
-    return replot(fig_id, base, results, quick)
+    results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases)
+    return replot(fig_id, base, None if cases else results, quick)
 
 
 def replot(fig_id, base, results=None, quick=False):
@@ -178,14 +194,19 @@ def chapter_main(chapter, argv=None, out="figures"):
     ap.add_argument("--out", default=out)
     ap.add_argument("--quiet", action="store_true")
     ap.add_argument("--only", nargs="*", metavar="ID", help="only these figures")
+    ap.add_argument("--cases", nargs="+", metavar="PATTERN",
+                    help="only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
+                         "the figure is plotted from all its cases on disk")
     args = ap.parse_args(argv)
     for fig_id in args.only or fig_ids:
         if fig_id not in fig_ids:
             ap.error(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
+    if args.cases and len(args.only or ()) != 1:
+        ap.error("--cases needs exactly one figure in --only")
     total = time.perf_counter()
     for fig_id in args.only or fig_ids:
         t0 = time.perf_counter()
-        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet)
+        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases)
         print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print(f"total {time.perf_counter() - total:.1f} s", flush=True)
 

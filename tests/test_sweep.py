@@ -271,6 +271,21 @@ def test_compute_finishes_the_others_then_raises(tmp_path):
     assert ex.submitted == ["bad"]
 
 
+def test_a_figure_can_be_filled_in_a_part_at_a_time(tmp_path):
+    fig = Figure("figX", 2, "test", lambda quick: OK, plot=None)
+    ex = InProcess()
+    got = compute(fig, str(tmp_path), progress=False, executor=ex, cases=["seed=*"])
+    assert ex.submitted == sorted(ex.submitted) == ["seed=0", "seed=1", "seed=2"] and set(got) == set(ex.submitted)
+    ex = InProcess()
+    compute(fig, str(tmp_path), progress=False, executor=ex, cases=["phi_g0=*", "seed=1"])
+    assert ex.submitted == ["phi_g0=0.5"]   # seed=1 is on disk already
+    with pytest.raises(ParameterError, match=r"cases='seed=9' matches no case; the cases are: seed=0"):
+        compute(fig, str(tmp_path), progress=False, executor=Forbidden(), cases=["seed=9"])
+    from cavities.figures import chapter_main
+    with pytest.raises(SystemExit):   # --cases names the cases of one figure
+        chapter_main(4, ["--cases", "a:*"], out=str(tmp_path))
+
+
 def test_dask_local_cluster_gives_the_same_results(pooled, tmp_path):
     distributed = pytest.importorskip("distributed")
     _, ref, _ = pooled
