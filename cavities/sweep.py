@@ -203,14 +203,17 @@ def _clock(seconds):
     return f"{seconds // 3600}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
 
 
-def _find_shared(case, share):
+def _find_shared(case, share, exclude=None):
     """A finished run of ``case``'s settings saved under any folder of ``share`` (each a
-    sweep folder: ``<dir>/<name>/result.json``), or None.  Only the JSON is read to match."""
+    sweep folder: ``<dir>/<name>/result.json``), other than ``exclude``, or None.  Only the
+    JSON is read to match."""
     for base in share:
         if not os.path.isdir(base):
             continue
         for name in sorted(os.listdir(base)):
             path = os.path.join(base, name)
+            if exclude is not None and os.path.abspath(path) == os.path.abspath(exclude):
+                continue
             try:
                 with open(os.path.join(path, "result.json")) as fh:
                     meta = json.load(fh)
@@ -264,7 +267,9 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         here = os.path.join(out_dir, case.name)
         cached = _load(here)
         if cached is None or not _settings_match(cached.meta, case):
-            source = _find_shared(case, [d for d in share if os.path.abspath(d) != os.path.abspath(out_dir)])
+            # another sweep's run, or one saved in this sweep's folder under another name
+            others = [d for d in share if os.path.abspath(d) != os.path.abspath(out_dir)]
+            source = _find_shared(case, others + [out_dir], exclude=here)
             if source is not None:
                 shutil.rmtree(here, ignore_errors=True)
                 shutil.copytree(source, here)

@@ -159,6 +159,10 @@ def test_cases_with_the_same_settings_in_one_sweep_run_once(pooled, tmp_path):
     assert os.path.exists(tmp_path / "again" / "result.npz")
     log = json.load(open(tmp_path / "sweep.json"))["cases"]
     assert log["again"]["source"].startswith("copy of first")
+    # a later sweep of the same folder finds the run under its other name (a sweep filled in parts)
+    later = Case("later", "gas-liquid", {"seed": 2}, cells=50, t_end=2e-5)
+    got = sweep.run_sweep([later], str(tmp_path), executor=Forbidden(), progress=False)
+    assert same(got["later"], res["seed=2"])
 
 
 def test_resume_computes_only_the_missing_cases(pooled, tmp_path):
