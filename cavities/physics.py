@@ -190,32 +190,26 @@ def rigid_potentials(S, chi_prime):
 # ---------------------------------------------------------------------------
 
 
-def common_tangent(f, df, guess):
-    """Binodal (a, b) of a one-variable energy ``f``: f'(a) = f'(b) and
-    f(b) - f(a) = f'(a)(b - a).  ``guess`` is a pair on either side of the spinodal."""
-
-    def residual(x):
-        a, b = x
-        return [df(a) - df(b), f(b) - f(a) - df(a) * (b - a)]
-
-    sol = optimize.root(residual, guess, tol=1e-14)
-    if not sol.success:
-        raise RuntimeError(f"common tangent not found from {guess}: {sol.message}")
-    a, b = sorted(sol.x)
-    return float(a), float(b)
+def symmetric_binodal(chi):
+    """Binodal (a, 1 - a) of the symmetric regular solution x ln x + (1-x) ln(1-x) + chi x(1-x)
+    (chi > 2): the root a of ln(a/(1-a)) + chi(1 - 2a) = 0 below the spinodal, bracketed (a
+    Newton search from a fixed guess missed it for some chi, e.g. 3, 4 and 10)."""
+    if not chi > 2.0:
+        raise ValueError(f"chi = {chi!r}: a binodal needs chi > 2")
+    h = lambda x: np.log(x) - np.log1p(-x) + chi * (1.0 - 2.0 * x)
+    spinodal = 0.5 * (1.0 - np.sqrt(1.0 - 2.0 / chi))   # h rises from -inf to h(spinodal) > 0
+    a = optimize.brentq(h, 1e-300, spinodal, xtol=1e-300, rtol=4 * np.finfo(float).eps)
+    return float(a), float(1.0 - a)
 
 
 def gas_liquid_binodal(p):
     """Coexisting gas fractions of the gas-liquid mixing energy (2.20) with phi = 1."""
-    f = lambda x: float(mixing_energy(x, 1.0, p))
-    df = lambda x: float(np.log(x) - np.log(1.0 - x) + p.chi_gl * (1.0 - 2.0 * x))
-    return common_tangent(f, df, (1e-3, 1.0 - 1e-3) if p.chi_gl > 4 else (0.05, 0.95))
+    return symmetric_binodal(p.chi_gl)
 
 
 def rigid_binodal(chi_prime):
-    f = lambda x: float(rigid_mixing_energy(x, chi_prime))
-    df = lambda x: float(np.log(x) - np.log(1.0 - x) + chi_prime * (1.0 - 2.0 * x))
-    return common_tangent(f, df, (1e-3, 1.0 - 1e-3))
+    """Coexisting saturations of the rigid-medium mixing energy (2.54)."""
+    return symmetric_binodal(chi_prime)
 
 
 # ---------------------------------------------------------------------------

@@ -68,11 +68,14 @@ def test_local_damage_solves_damage_equation_without_gradient():
     assert d[0] == 0.0  # compression: no damage
 
 
-def test_gas_liquid_binodal_is_a_common_tangent():
-    p = Parameters(chi_gl=3.5)
+@pytest.mark.parametrize("chi", [2.2, 3.0, 3.5, 4.0, 10.0])   # 3, 4, 10 failed with a fixed Newton guess
+def test_gas_liquid_binodal_is_a_common_tangent(chi):
+    p = Parameters(chi_gl=chi)
     a, b = physics.gas_liquid_binodal(p)
+    assert (a, b) == physics.rigid_binodal(chi) and 0 < a < 0.5 * (1 - (1 - 2 / chi) ** 0.5)
     f = lambda x: physics.mixing_energy(x, 1.0, p)
-    df = lambda x: (f(x + H) - f(x - H)) / (2 * H)
+    h = lambda x: 1e-4 * min(x, 1 - x)   # a is 4.5e-5 at chi = 10
+    df = lambda x: (f(x + h(x)) - f(x - h(x))) / (2 * h(x))
     assert df(a) == pytest.approx(df(b), abs=1e-6)
     assert f(b) - f(a) == pytest.approx(df(a) * (b - a), abs=1e-8)
     assert a == pytest.approx(1 - b, abs=1e-12)  # symmetric regular solution
