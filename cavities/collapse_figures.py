@@ -27,6 +27,7 @@ import numpy as np
 FIGURES: Dict[str, object] = {}
 
 from . import figures as _figures  # noqa: E402
+from .analysis import coexistence  # noqa: E402
 from .analysis import collapse_diagnostics as cd  # noqa: E402
 from .analysis import toy  # noqa: E402
 from .figures import Case, Figure, _shades  # noqa: E402
@@ -64,10 +65,11 @@ def plateau_mask(diag: cd.CollapseDiagnostics) -> np.ndarray:
     return (d >= lo) & (d <= hi) & advancing
 
 
-def plateau_saturation(diag: cd.CollapseDiagnostics) -> float:
+def plateau_saturation(diag: cd.CollapseDiagnostics, column="S_g_invaded") -> float:
     """S_g bar of Fig 4.7b: the mean over the plateau snapshots of the mean gas saturation
-    of the invaded region (NaN if there is no plateau)."""
-    S = diag.column("S_g_invaded")[plateau_mask(diag)]
+    of the invaded region (NaN if there is no plateau); ``column="S_g_core"``: of its core,
+    the diffuse edges left out."""
+    S = diag.column(column)[plateau_mask(diag)]
     S = S[np.isfinite(S)]
     return float(np.mean(S)) if S.size else math.nan
 
@@ -104,16 +106,36 @@ def _nan_none(v):
     return None if v is None or not math.isfinite(v) else float(v)
 
 
+_COEXISTENCE: Dict[tuple, object] = {}
+
+
+def plateau_coexistence(p):
+    """:func:`cavities.analysis.coexistence.plateau_coexistence` of ``p`` (a mapping), cached;
+    None where no three-state coexistence exists."""
+    key = tuple(sorted(p.items()))
+    if key not in _COEXISTENCE:
+        try:
+            _COEXISTENCE[key] = coexistence.plateau_coexistence(from_mapping(p))
+        except RuntimeError:
+            _COEXISTENCE[key] = None
+    return _COEXISTENCE[key]
+
+
 def case_numbers(r) -> Dict:
-    """The per-run numbers every Chapter 4 summary reports."""
+    """The per-run numbers every Chapter 4 summary reports, with the plateau stress and
+    invaded saturation of the three-state coexistence (``*_coexistence``) for comparison."""
     diag = cd.diagnose_collapse(r)
     p = r.meta["parameters"]
+    co = plateau_coexistence(p)
     return dict(D=p["D"], chi_gs=p["chi_gs"], chi_gl=p["chi_gl"], chi_gsl=p["chi_gsl"],
                 Delta_g_start=float(diag.states[0].cavity_size),
                 delta_1=_nan_none(diag.delta_1), delta_invaded=_nan_none(diag.delta_invaded),
                 delta_2=_nan_none(diag.delta_2), sigma_plat=_nan_none(diag.sigma_plat),
                 sigma_plat_spread=_nan_none(diag.sigma_plat_spread),
                 S_g_plat=_nan_none(plateau_saturation(diag)),
+                S_g_core=_nan_none(plateau_saturation(diag, "S_g_core")),
+                sigma_plat_coexistence=None if co is None else co.sigma_plat,
+                S_g_coexistence=None if co is None else co.S_g_bar,
                 pre_slope=_nan_none(pre_invasion_slope(diag)),
                 post_slope=_nan_none(post_collapse_slope(diag)),
                 delta_end=float(diag.states[-1].delta), status=r.meta["status"],
@@ -462,6 +484,26 @@ def _cases_4_7(quick):
     return cases
 
 
+def _coexistence_lines(a, b):
+    """The coexistence predictions drawn on Fig 4.7: sigma_plat against chi_gs at the first
+    (D, chi_gsl) group of (a), S_g bar against chi_gl at the first (D, chi_gs) group of (b)."""
+    from .parameters import preset
+    base, _ = preset("fig4_2")
+    lines = {}
+    for part, rows, x_name, fixed, y in (("a", a, "chi_gs", ("D", "chi_gsl"), "sigma_plat"),
+                                         ("b", b, "chi_gl", ("D", "chi_gs"), "S_g_bar")):
+        if not rows:
+            continue
+        q0 = min(rows, key=lambda q: tuple(abs(q[k] - getattr(base, k)) for k in fixed))
+        p = base.replace(**{k: q0[k] for k in fixed}, **{k: q0[k] for k in ("chi_gs", "chi_gl", "chi_gsl")
+                                                          if k not in fixed and k != x_name})
+        xs = np.round(np.linspace(0.6, 3.2, 27) if part == "a" else np.linspace(10.5, 1.5, 37), 4)
+        pts = [(float(x), getattr(c, y)) for x, c in zip(xs, coexistence.coexistence_curve(p, x_name, xs))
+               if c is not None]
+        lines[part] = dict({k: q0[k] for k in fixed}, x=sorted(pts))
+    return lines
+
+
 def _plot_4_7(results, png):
     import matplotlib.pyplot as plt
     rows = {name: case_numbers(r) for name, r in results.items()}
@@ -470,6 +512,10 @@ def _plot_4_7(results, png):
     nan = lambda v: math.nan if v is None else v
     fa = power_law_fit([q["chi_gs"] for q in a], [nan(q["sigma_plat"]) for q in a])
     fb = power_law_fit([q["chi_gl"] for q in b], [1.0 - nan(q["S_g_plat"]) for q in b])
+    fb_core = power_law_fit([q["chi_gl"] for q in b], [1.0 - nan(q["S_g_core"]) for q in b])
+    fa_co = power_law_fit([q["chi_gs"] for q in a], [nan(q["sigma_plat_coexistence"]) for q in a])
+    fb_co = power_law_fit([q["chi_gl"] for q in b], [1.0 - nan(q["S_g_coexistence"]) for q in b])
+    lines = _coexistence_lines(a, b)
     fig, (axa, axb) = plt.subplots(1, 2, figsize=(10, 4))
     groups_a = sorted({(q["D"], q["chi_gsl"]) for q in a})
     for (D, g), c in zip(groups_a, _shades(len(groups_a), "viridis")):
@@ -479,29 +525,41 @@ def _plot_4_7(results, png):
     if math.isfinite(fa[0]):
         axa.plot(xa, fa[0] * xa ** fa[1], "k-", lw=1.2, label=rf"fit {fa[0]:.3f} $\chi_{{gs}}^{{{fa[1]:.2f}}}$")
     axa.plot(xa, [toy.plateau_stress_fit(v) for v in xa], color="0.5", ls="--", lw=1, label=r"(4.11): 0.3 $\chi_{gs}^{1.44}$")
+    if "a" in lines:
+        axa.plot(*zip(*lines["a"]["x"]), color="tab:red", ls=":", lw=1.2,
+                 label=rf"coexistence, $\mathcal{{D}}$={lines['a']['D']:g}, $\chi_{{gsl}}$={lines['a']['chi_gsl']:g}")
     axa.axvspan(0, 0.5, color="0.9")
     axa.set(xlabel=r"$\chi_{gs}$", ylabel=r"$\bar\sigma_{plat}$", xlim=(0, xa[-1]), title="(a)")
     axa.legend(fontsize=6)
     groups_b = sorted({(q["D"], q["chi_gs"]) for q in b})
     for (D, c_), c in zip(groups_b, _shades(len(groups_b), "plasma")):
-        pts = sorted((q["chi_gl"], nan(q["S_g_plat"])) for q in b if (q["D"], q["chi_gs"]) == (D, c_))
-        axb.plot(*zip(*pts), "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gs}}$={c_:g}")
+        pts = sorted((q["chi_gl"], nan(q["S_g_plat"]), nan(q["S_g_core"])) for q in b if (q["D"], q["chi_gs"]) == (D, c_))
+        axb.plot([t[0] for t in pts], [t[1] for t in pts], "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gs}}$={c_:g}")
+        axb.plot([t[0] for t in pts], [t[2] for t in pts], "o", mfc="none", ms=4, color=c)
     xb = np.linspace(2.0, max(q["chi_gl"] for q in b) * 1.05, 200)
     if math.isfinite(fb[0]):
         axb.plot(xb, 1 - fb[0] * xb ** fb[1], "k-", lw=1.2,
                  label=rf"fit 1 - {fb[0]:.3f} $\chi_{{gl}}^{{{fb[1]:.2f}}}$")
     axb.plot(xb, 1 - 0.86 * xb ** -1.52, color="0.5", ls="--", lw=1, label=r"(4.12): 1 - 0.86 $\chi_{gl}^{-1.52}$")
+    if "b" in lines:
+        axb.plot(*zip(*lines["b"]["x"]), color="tab:red", ls=":", lw=1.2,
+                 label=rf"coexistence, $\mathcal{{D}}$={lines['b']['D']:g}, $\chi_{{gs}}$={lines['b']['chi_gs']:g}")
     axb.axvspan(0, 2.0, color="0.9")
-    axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$", xlim=(0, xb[-1]), title="(b)")
+    axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$ (x: invaded region; o: its core)", xlim=(0, xb[-1]),
+            ylim=(0.6, 1.01), title="(b)")
     axb.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(png, dpi=150)
     plt.close(fig)
+    fit = lambda f, form, thesis=None: dict({"coefficient": f[0], "exponent": f[1], "form": form},
+                                            **({"thesis": thesis} if thesis else {}))
     return {"a": a, "b": b,
-            "fit_sigma_plat": {"coefficient": fa[0], "exponent": fa[1], "thesis": [0.3, 1.44],
-                               "form": "sigma_plat = c chi_gs^e"},
-            "fit_liquid_saturation": {"coefficient": fb[0], "exponent": fb[1], "thesis": [0.86, -1.52],
-                                      "form": "1 - S_g bar = c chi_gl^e"}}
+            "fit_sigma_plat": fit(fa, "sigma_plat = c chi_gs^e", [0.3, 1.44]),
+            "fit_liquid_saturation": fit(fb, "1 - S_g bar = c chi_gl^e", [0.86, -1.52]),
+            "fit_liquid_saturation_core": fit(fb_core, "1 - S_g core = c chi_gl^e"),
+            "fit_sigma_plat_coexistence": fit(fa_co, "coexistence sigma_plat = c chi_gs^e (at the cases of a)"),
+            "fit_liquid_saturation_coexistence": fit(fb_co, "1 - coexistence S_g = c chi_gl^e (at the cases of b)"),
+            "coexistence_lines": lines}
 
 
 FIGURES.update({

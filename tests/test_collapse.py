@@ -229,19 +229,23 @@ def _term_matrix(term, var):
 
 def test_region_diagnostics_of_a_constructed_staircase():
     """Piston at delta = 0.2; on x in [0.2, 1]: uninvaded packing to x = 0.5, invaded pores
-    (S_g = 0.9) to 0.7, cavity to the wall (Fig 4.2, panel 3): sizes are physical lengths."""
+    (S_g = 0.9, with a diffuse edge of width 0.005 at x = 0.5) to 0.7, cavity to the wall
+    (Fig 4.2, panel 3): sizes are physical lengths; the core saturation leaves the edge out."""
     p, _ = preset("fig4_2")
     n, delta = 800, 0.2
     xs = (np.arange(n) + 0.5) / n
     x = delta + (1 - delta) * xs
     phi = np.where(x < 0.7, 0.45 + 0.05 * (x > 0.5), 0.99)
-    phi_g = np.where(x < 0.5, 0.01, np.where(x < 0.7, 0.9 * phi, 0.98))
+    S_inv = 0.9 - 0.35 * np.exp(-(x - 0.5) / 0.005)
+    phi_g = np.where(x < 0.5, 0.01, np.where(x < 0.7, S_inv * phi, 0.98))
     sigma = np.full(n, -0.3)
-    cav, rich, inv, S_bar, sig = cd.diagnose_region(xs, dict(phi_g=phi_g, phi=phi, d=0 * xs, sigma=sigma),
-                                                    delta, p)
+    cav, rich, inv, S_bar, sig, S_core = cd.diagnose_region(
+        xs, dict(phi_g=phi_g, phi=phi, d=0 * xs, sigma=sigma), delta, p)
     h = (1 - delta) / n
     assert cav == pytest.approx(0.3, abs=h) and inv == pytest.approx(0.2, abs=2 * h)
     assert rich == pytest.approx(0.5, abs=h) and S_bar == pytest.approx(0.9, abs=0.01) and sig == 0.3
+    # the edge (3 sqrt(Gamma) = 0.03 from each end) is left out of the core, not of S_g bar
+    assert S_core == pytest.approx(0.9, abs=2e-4) and S_bar < 0.8925
 
 
 # -- a short collapse run: the pre-invasion regime ------------------------------------

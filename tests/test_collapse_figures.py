@@ -274,6 +274,16 @@ def test_fig4_3_published_runs_show_the_three_regimes_and_fit_4_11(tmp_path):
     for q in s["cases"]:
         assert q["post_slope"] > q["pre_slope"] and q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
         assert q["delta_1"] < q["delta_2"] < q["delta_end"]
+    _agrees_with_coexistence(s["cases"])
+
+
+def _agrees_with_coexistence(cases):
+    """The plateau is the three-state coexistence of the free energy (analysis.coexistence):
+    sigma_plat within 0.5 % of its -sigma'(U) (measured: 0.02-0.23 %, the runs slightly above)
+    and the core saturation of the invaded region within 5e-4 of its S_g (measured <= 2.4e-4)."""
+    for q in cases:
+        assert q["sigma_plat"] == pytest.approx(q["sigma_plat_coexistence"], rel=5e-3), q
+        assert q["S_g_core"] == pytest.approx(q["S_g_coexistence"], abs=5e-4), q
 
 
 def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
@@ -282,6 +292,7 @@ def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
     s = _replot_published("fig4_2", tmp_path)
     assert s["delta_1"] == pytest.approx(0.1198, abs=1e-3) and s["delta_2"] == pytest.approx(0.2425, abs=3e-3)
     assert s["sigma_plat"] == pytest.approx(0.5464, rel=1e-3)
+    _agrees_with_coexistence([s])   # 0.5464 against 0.5460
     assert s["post_slope"] > s["pre_slope"] and abs(s["solid_drift"]) < 1e-9
     assert 0.0 < s["gas_lost_fraction"] < 0.08
     # the quasi-static limit: at half the piston speed sigma bar(delta) moves by < 1e-3
@@ -307,6 +318,12 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
     assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1 and fb["exponent"] < -1
     for q in s["a"] + s["b"]:
         assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
+    _agrees_with_coexistence(s["a"] + s["b"])
+    # the thermodynamic exponent of the invaded region's liquid: that of its core, about -3.2;
+    # the region mean's -2.4 comes from its diffuse edges (docs/collapse.md)
+    assert s["fit_liquid_saturation_core"]["exponent"] == pytest.approx(
+        s["fit_liquid_saturation_coexistence"]["exponent"], abs=0.05)
+    assert s["fit_liquid_saturation_core"]["exponent"] < fb["exponent"] - 0.5
 
 
 def test_fig4_4_published_runs_show_hysteresis_and_a_reversible_partial_cycle(tmp_path):

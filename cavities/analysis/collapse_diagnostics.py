@@ -14,7 +14,8 @@ totals (``result.meta["totals"][i]["delta"]``).  Definitions and thresholds:
 * **gas-rich region**: the run of cells at the right wall with gas saturation
   S_g = phi_g/phi above ``gas_rich`` (0.5); the **invaded region** is its part that holds
   solid, of size B = (gas-rich size) - Delta_g, and S_g bar is the mean S_g over it
-  (physical length weighted; NaN while B is below one cell).
+  (physical length weighted; NaN while B is below one cell); S_g core is the mean over its
+  cells more than 3 sqrt(Gamma) from both ends (the diffuse edges left out).
 * **confining stress** sigma bar = -sigma'_xx at the piston (the first cell: the order
   parameters have zero gradient there), compression positive, so that it rises as the
   piston advances (Fig 4.3; the toy model's sigma_bar = -sigma^u, §4.3.1).
@@ -61,6 +62,7 @@ class CollapseState:
     sigma_bar: float        # -sigma'_xx at the piston
     gas: float              # physical totals
     solid: float
+    S_g_core: float = math.nan   # S_g over the invaded region without its diffuse edges
 
 
 @dataclass
@@ -103,8 +105,13 @@ def _size_at_wall(x, f, level, above, x_left):
     return float(1.0 - _crossing(x, f, a - 1, a, level, math.inf)), a
 
 
-def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5):
-    """(Delta_g, gas-rich size, B, S_g bar, sigma bar) of one snapshot on the mapped mesh."""
+def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5, edge=None):
+    """(Delta_g, gas-rich size, B, S_g bar, sigma bar, S_g core) of one snapshot on the mapped
+    mesh.  S_g core is the mean S_g over the invaded cells farther than ``edge`` (default
+    3 sqrt(Gamma), where the profiles have settled to 1e-3) from both of its ends: the uniform
+    state that the plateau coexistence predicts (:mod:`cavities.analysis.coexistence`)."""
+    if edge is None:
+        edge = 3.0 * math.sqrt(max(p.Gamma, 0.0))
     phi_g, phi = (np.asarray(fields[k], float) for k in ("phi_g", "phi"))
     sigma = fields.get("sigma")
     if sigma is None:
@@ -115,11 +122,14 @@ def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5):
     cavity, a_cav = _size_at_wall(x, phi_s, solid_free * (1.0 - p.phi0), False, delta)
     rich, a_rich = _size_at_wall(x, S, gas_rich, True, delta)
     invaded = max(rich - cavity, 0.0)
-    S_bar = math.nan
+    S_bar = S_core = math.nan
     if a_rich < a_cav:
         cells = slice(a_rich, a_cav)
         S_bar = float(np.mean(S[cells]))
-    return cavity, rich, invaded, S_bar, float(-np.asarray(sigma)[0])
+        core = (x > 1.0 - rich + edge) & (x < 1.0 - cavity - edge)
+        if core.any():
+            S_core = float(np.mean(S[core]))
+    return cavity, rich, invaded, S_bar, float(-np.asarray(sigma)[0]), S_core
 
 
 def piston_positions(result):
@@ -144,10 +154,11 @@ def diagnose_collapse(result, p: Optional[Parameters] = None, solid_free=0.5, ga
                                               invaded_min=invaded_min, trim=trim))
     for i, (t, delta) in enumerate(zip(result.t, deltas)):
         fields = {k: v[i] for k, v in result.fields.items()}
-        cav, rich, inv, S_bar, sig = diagnose_region(result.x, fields, delta, p, solid_free, gas_rich)
+        cav, rich, inv, S_bar, sig, S_core = diagnose_region(result.x, fields, delta, p, solid_free, gas_rich)
         tot = totals[i] if i < len(totals) else {}
         out.states.append(CollapseState(float(t), float(delta), cav, rich, inv, S_bar, sig,
-                                        float(tot.get("gas", math.nan)), float(tot.get("solid", math.nan))))
+                                        float(tot.get("gas", math.nan)), float(tot.get("solid", math.nan)),
+                                        S_core))
     B, cav, d, sig = (out.column(k) for k in ("invaded_size", "cavity_size", "delta", "sigma_bar"))
     advancing = np.concatenate([[True], np.diff(d) >= 0])
     first = np.flatnonzero((B > invaded_min) & advancing)
