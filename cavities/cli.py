@@ -85,6 +85,8 @@ def build_parser():
                    "(settings phi_s_bar, phi_g_bar, phi_l_b)",
         "toy": "toy model of collapse (§4.3.1, §5.3): delta_1, delta_2, sigma_plat "
                "(settings M, p_ce, delta_g0, phi0, C, tau, J)",
+        "coexistence": "three-state coexistence of the collapse plateau (§4.1.2): sigma_plat, "
+                       "S_g bar and the uninvaded, invaded and cavity states",
     }
     for name, text in calculators.items():
         c = sub.add_parser(name, help=text)
@@ -97,16 +99,19 @@ def build_parser():
 def _calculator(name, preset_name, set_values):
     """Run one of the quick calculators; parameters and settings share ``--set``."""
     from . import parameters
-    params, _ = parameters.preset(preset_name or ("fig4_2" if name == "toy" else "fig3_1"))
+    params, _ = parameters.preset(preset_name or ("fig4_2" if name in ("toy", "coexistence") else "fig3_1"))
     names = set(parameters.names()) | {"Gamma"}
     settings = {k: v for k, v in set_values.items() if k not in names}
     params = params.replace(**{k: v for k, v in set_values.items() if k in names})
+    if name in ("stability", "coexistence") and settings:
+        raise ParameterError(f"unknown parameter(s) {sorted(settings)} for {name!r}; "
+                             f"known: {', '.join(parameters.names())}")
     if name == "stability":
         from .analysis import stability
-        if settings:
-            raise ParameterError(f"unknown parameter(s) {sorted(settings)} for 'stability'; "
-                                 f"known: {', '.join(parameters.names())}")
         return stability.calculate(params)
+    if name == "coexistence":
+        from .analysis import coexistence
+        return coexistence.calculate(params)
     if name == "reduced":
         from .analysis import reduced
         return reduced.calculate(params, settings)
@@ -143,7 +148,7 @@ def _list():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    if args.command in ("stability", "reduced", "toy"):  # no FiPy needed
+    if args.command in ("stability", "reduced", "toy", "coexistence"):  # no FiPy needed
         try:
             out = _calculator(args.command, args.preset, _set_pairs(args.set))
         except ParameterError as err:

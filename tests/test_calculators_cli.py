@@ -1,4 +1,4 @@
-"""`cavities stability|reduced|toy --json`: the stable JSON interface of issue 3."""
+"""`cavities stability|reduced|toy|coexistence --json`: the stable JSON interface of issue 3."""
 import json
 import subprocess
 import sys
@@ -47,7 +47,17 @@ def test_toy_json_and_clogging():
     assert res["clogged"] is True and res["omega_c"] > 1
 
 
-@pytest.mark.parametrize("args, name", [(("stability", "--set", "S0=1.5"), "S0"),
+def test_coexistence_json_is_the_plateau_of_the_fig4_2_run():
+    """sigma_plat 0.5460 against the run's 0.5464 (docs/collapse.md); no plateau at chi_gs = 0.3."""
+    code, out, _ = _cli("coexistence", "--json")
+    res = json.loads(out)
+    assert code == 0 and res["coexists"] and res["sigma_plat"] == pytest.approx(0.5464, rel=2e-3)
+    assert res["uninvaded"]["stress"] == res["sigma_plat"] and res["S_g_bar"] == res["invaded"]["S_g"]
+    code, out, _ = _cli("coexistence", "--set", "chi_gs=0.3", "--json")
+    assert code == 0 and json.loads(out)["coexists"] is False
+
+
+@pytest.mark.parametrize("args, name", [(("coexistence", "--set", "D=-1"), "D"),(("stability", "--set", "S0=1.5"), "S0"),
                                         (("reduced", "--set", "phi_g_bar=-1"), "phi_g_bar"),
                                         (("toy", "--set", "delta_g0=2"), "delta_g0"),
                                         (("stability", "--set", "bogus=1"), "bogus")])

@@ -199,3 +199,16 @@ def coexistence_curve(p: Parameters, name: str, values) -> list:
         out.append(co)
         guess = None if co is None else tuple((s.phi_g, s.phi_s) for s in (co.uninvaded, co.invaded, co.cavity))
     return out
+
+
+def calculate(p: Parameters) -> Dict:
+    """``cavities coexistence``: the plateau's numbers as a JSON-able dict (``coexists`` False,
+    with the reason, where there is no three-state coexistence)."""
+    from dataclasses import asdict
+    try:
+        c = plateau_coexistence(p)
+    except RuntimeError as err:
+        return {"coexists": False, "reason": str(err)}
+    return {"coexists": True, "sigma_plat": c.sigma_plat, "S_g_bar": c.S_g_bar,
+            **{name: asdict(getattr(c, name)) for name in PHASES},
+            "A": c.A, "B": c.B, "omega": c.omega, "residual": c.residual}
