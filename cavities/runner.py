@@ -45,7 +45,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe()}
-    status, message = "complete", ""
+    status, message, interrupted = "complete", "", False
     try:
         stepper.run(t_end, trackers)
         if stop and stop.reached is not None:
@@ -55,6 +55,9 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     except RunFailed as err:
         status, message = "failed", str(err)
         snaps.record(stepper)  # the last accepted state
+    except KeyboardInterrupt:  # Ctrl-C: keep what was computed, then stop
+        status, message, interrupted = "interrupted", f"interrupted at t = {stepper.t:.6g}", True
+        snaps.record(stepper)
     meta.update(status=status, message=message, t_reached=stepper.t,
                 steady_time=stop.reached if stop and stop.status == "steady" else None,
                 stop_time=stop.reached if stop else None,
@@ -68,6 +71,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                     fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta)
     if out:
         result.save(out, fmt=fmt)
+    if interrupted:
+        raise KeyboardInterrupt(message + (f"; results so far saved in {out}" if out else ""))
     if status == "failed":
         where = f"; results up to t = {stepper.t:.6g} saved in {out}" if out else ""
         raise RunFailed(message + where, stepper.t)

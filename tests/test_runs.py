@@ -47,6 +47,28 @@ def test_failed_run_stops_with_message_and_keeps_results(tmp_path):
     assert np.all(np.isfinite(saved["phi"])) and saved["phi"].min() > 0
 
 
+def test_an_interrupted_run_saves_what_it_computed(tmp_path, monkeypatch):
+    """Ctrl-C (KeyboardInterrupt) in the middle of a run: the accepted steps are saved with
+    status "interrupted" (which no sweep or figure cache reuses), then the interrupt goes on."""
+    real_step, calls = Stepper.step, []
+
+    def step(self, *args, **kwargs):
+        calls.append(self.t)
+        if len(calls) == 6:
+            raise KeyboardInterrupt
+        return real_step(self, *args, **kwargs)
+
+    monkeypatch.setattr(Stepper, "step", step)
+    with pytest.raises(KeyboardInterrupt, match="interrupted at t = .*saved in"):
+        runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
+                   out=str(tmp_path), progress=False)
+    saved = Result.load(str(tmp_path))
+    assert saved.meta["status"] == "interrupted" and saved.meta["t_reached"] == calls[-1] > 0
+    assert saved.t[-1] == calls[-1] and np.all(np.isfinite(saved["S_g"]))
+    from cavities.results import FINISHED
+    assert "interrupted" not in FINISHED
+
+
 @pytest.mark.parametrize("set_values", [
     {"phi_g0": 0.02, "amplitude": 0.01},   # near phi_g = 0 (the logarithm)
     {"phi_g0": 0.98, "amplitude": 0.01},   # near phi_g = 1
