@@ -279,11 +279,14 @@ def test_fig4_3_published_runs_show_the_three_regimes_and_fit_4_11(tmp_path):
 
 def _agrees_with_coexistence(cases):
     """The plateau is the three-state coexistence of the free energy (analysis.coexistence):
-    sigma_plat within 0.5 % of its -sigma'(U) (measured: 0.02-0.23 %, the runs slightly above)
-    and the core saturation of the invaded region within 5e-4 of its S_g (measured <= 2.4e-4)."""
+    sigma_plat within 0.5 % of its -sigma'(U) (measured: 0.02-0.23 %, the runs slightly above:
+    mesh and piston speed, docs/collapse.md) and the core saturation of the invaded region within
+    1e-3 of its S_g (measured <= 4e-4, 7.8e-4 at chi_gs = 0.75; the region mean S_g bar is 4e-3
+    to 1e-2 lower, so this separates the two)."""
     for q in cases:
         assert q["sigma_plat"] == pytest.approx(q["sigma_plat_coexistence"], rel=5e-3), q
-        assert q["S_g_core"] == pytest.approx(q["S_g_coexistence"], abs=5e-4), q
+        assert q["S_g_core"] == pytest.approx(q["S_g_coexistence"], abs=1e-3), q
+        assert q["S_g_plat"] < q["S_g_coexistence"] - 3e-3, q
 
 
 def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
@@ -307,19 +310,23 @@ def test_fig4_2_published_run_matches_its_documented_numbers(tmp_path):
 
 
 def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path):
-    """Fig 4.7 (the committed D = 0.5 lines): our power law for sigma_plat within 0.03 of
-    (4.11)'s coefficient and 0.1 of its exponent; S_g bar rising with chi_gl towards 1 (the
-    sign of (4.12)'s exponent; its size differs: docs/collapse.md); the plateau flat on every run."""
+    """Fig 4.7 (the committed part of the grid): our power law for sigma_plat within 0.03 of
+    (4.11)'s coefficient and 0.1 of its exponent; S_g bar rising with chi_gl towards 1 on every
+    (D, chi_gs) line (the sign of (4.12)'s exponent; its size differs: docs/collapse.md); the
+    plateau flat on every run; every run's plateau is the three-state coexistence."""
     s = _replot_published("fig4_7", tmp_path)
     fa, fb = s["fit_sigma_plat"], s["fit_liquid_saturation"]
     assert fa["coefficient"] == pytest.approx(0.3, abs=0.03) and fa["exponent"] == pytest.approx(1.44, abs=0.1)
-    b = sorted(s["b"], key=lambda q: q["chi_gl"])
-    S = [q["S_g_plat"] for q in b]
-    assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1 and fb["exponent"] < -1
+    lines = {(q["D"], q["chi_gs"]) for q in s["b"]}
+    for line in lines:
+        b = sorted((q for q in s["b"] if (q["D"], q["chi_gs"]) == line), key=lambda q: q["chi_gl"])
+        S = [q["S_g_plat"] for q in b]
+        assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1, line
+    assert fb["exponent"] < -1
     for q in s["a"] + s["b"]:
         assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
     _agrees_with_coexistence(s["a"] + s["b"])
-    # the thermodynamic exponent of the invaded region's liquid: that of its core, about -3.2;
+    # the thermodynamic exponent of the invaded region's liquid: that of its core, about -3.1;
     # the region mean's -2.4 comes from its diffuse edges (docs/collapse.md)
     assert s["fit_liquid_saturation_core"]["exponent"] == pytest.approx(
         s["fit_liquid_saturation_coexistence"]["exponent"], abs=0.05)
