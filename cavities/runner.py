@@ -38,9 +38,10 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
         trackers.append(Progress(t_end, label=f"{scene.name}: "))
     if checkpoint:
         if resume and os.path.exists(checkpoint):
-            Checkpoint.load(checkpoint, stepper)
-            snaps.times = [t for t in snaps.times if t > stepper.t]
-        trackers.append(Checkpoint(checkpoint))
+            if not Checkpoint.load(checkpoint, stepper, snapshots=snaps):
+                # an older checkpoint without the snapshots so far: the result starts here
+                snaps.times = [t for t in snaps.times if t > stepper.t]
+        trackers.append(Checkpoint(checkpoint, snapshots=snaps))
 
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,

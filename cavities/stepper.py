@@ -16,7 +16,9 @@ detection, checkpoints.
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 import re
 import sys
 import time
@@ -394,10 +396,12 @@ class SteadyState(Tracker):
 
 
 class Checkpoint(Tracker):
-    """Save the model state, t, dt and statistics to ``path`` every ``every`` seconds."""
+    """Save the model state, t and dt (and the predictor's last step) to ``path`` every
+    ``every`` seconds, with the snapshots recorded so far when ``snapshots`` is given, so that
+    a resumed run's result holds the whole record."""
 
-    def __init__(self, path, every=30.0):
-        self.path, self.every = path, every
+    def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None):
+        self.path, self.every, self.snapshots = path, every, snapshots
         self._last = 0.0
 
     def start(self, stepper):
@@ -408,7 +412,13 @@ class Checkpoint(Tracker):
         if stepper._previous is not None:  # the predictor's last step, so a resume is exact
             prev, prev_dt = stepper._previous
             state.update({f"prev_{k}": v for k, v in prev.items()}, prev_dt=prev_dt)
-        np.savez(self.path, t=stepper.t, dt=stepper.dt, **state)
+        snaps = self.snapshots
+        if snaps is not None:
+            state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
+                         **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
+        tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
+        np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
+        os.replace(tmp, self.path)
 
     def after_step(self, stepper, info):
         if time.perf_counter() - self._last >= self.every:
@@ -420,7 +430,9 @@ class Checkpoint(Tracker):
         self.save(stepper)
 
     @staticmethod
-    def load(path, stepper):
+    def load(path, stepper, snapshots: Optional["Snapshots"] = None):
+        """Restore ``stepper`` (and ``snapshots``, if the checkpoint holds them; returns whether
+        it did) from ``path``."""
         data = np.load(path)
         state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
         stepper.model.set_state(state)
@@ -430,3 +442,10 @@ class Checkpoint(Tracker):
         if "prev_dt" in data.files:
             prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
             stepper._previous = (prev, float(data["prev_dt"]))
+        if snapshots is None or "snap_t" not in data.files:
+            return False
+        snapshots.t = [float(t) for t in data["snap_t"]]
+        snapshots.totals = json.loads(str(data["snap_totals"]))
+        snapshots.fields = {k[len("snap_"):]: list(data[k]) for k in data.files
+                            if k.startswith("snap_") and k not in ("snap_t", "snap_totals")}
+        return True

@@ -109,6 +109,31 @@ def test_checkpoint_resume_continues_the_same_trajectory(tmp_path):
     np.testing.assert_allclose(again.S.value, straight.S.value, rtol=0, atol=1e-12)
 
 
+def test_an_interrupted_run_resumed_from_its_checkpoint_has_the_whole_record(tmp_path, monkeypatch):
+    """Ctrl-C, then `--resume`: the result holds every snapshot (those before the interrupt
+    come from the checkpoint) and equals an uninterrupted run's."""
+    kw = dict(cells=40, t_end=0.02, times=(0.0, 0.005, 0.01, 0.015, 0.02), progress=False)
+    straight = runner.run("rigid-imbibition", **kw)
+    real_step, calls = Stepper.step, []
+
+    def step(self, *args, **kwargs):
+        calls.append(self.t)
+        if len(calls) == 25:
+            raise KeyboardInterrupt
+        return real_step(self, *args, **kwargs)
+
+    ck = str(tmp_path / "ck.npz")
+    with monkeypatch.context() as m:
+        m.setattr(Stepper, "step", step)
+        with pytest.raises(KeyboardInterrupt):
+            runner.run("rigid-imbibition", checkpoint=ck, out=str(tmp_path / "a"), **kw)
+    assert 0.005 < calls[-1] < 0.02   # interrupted after some snapshots, before the end
+    resumed = runner.run("rigid-imbibition", checkpoint=ck, resume=True, out=str(tmp_path / "a"), **kw)
+    np.testing.assert_allclose(resumed.t, straight.t, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(resumed["S_g"], straight["S_g"], rtol=0, atol=1e-10)
+    assert len(resumed.meta["totals"]) == len(straight.t)
+
+
 def test_changed_coefficient_changes_the_matrix():
     """FiPy 4.0.3 has a known stale-stencil problem for convection terms: check that our
     per-sweep coefficient updates reach the assembled matrix."""
