@@ -47,18 +47,24 @@ def test_failed_run_stops_with_message_and_keeps_results(tmp_path):
     assert np.all(np.isfinite(saved["phi"])) and saved["phi"].min() > 0
 
 
-def test_an_interrupted_run_saves_what_it_computed(tmp_path, monkeypatch):
-    """Ctrl-C (KeyboardInterrupt) in the middle of a run: the accepted steps are saved with
-    status "interrupted" (which no sweep or figure cache reuses), then the interrupt goes on."""
-    real_step, calls = Stepper.step, []
+def _ctrl_c_at_step(n, calls):
+    """A Stepper.step that records each step's start time in ``calls`` and raises
+    KeyboardInterrupt (Ctrl-C) at the n-th step."""
+    real_step = Stepper.step
 
     def step(self, *args, **kwargs):
         calls.append(self.t)
-        if len(calls) == 6:
+        if len(calls) == n:
             raise KeyboardInterrupt
         return real_step(self, *args, **kwargs)
+    return step
 
-    monkeypatch.setattr(Stepper, "step", step)
+
+def test_an_interrupted_run_saves_what_it_computed(tmp_path, monkeypatch):
+    """Ctrl-C (KeyboardInterrupt) in the middle of a run: the accepted steps are saved with
+    status "interrupted" (which no sweep or figure cache reuses), then the interrupt goes on."""
+    calls = []
+    monkeypatch.setattr(Stepper, "step", _ctrl_c_at_step(6, calls))
     with pytest.raises(KeyboardInterrupt, match="interrupted at t = .*saved in"):
         runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
                    out=str(tmp_path), progress=False)
@@ -114,17 +120,9 @@ def test_an_interrupted_run_resumed_from_its_checkpoint_has_the_whole_record(tmp
     come from the checkpoint) and equals an uninterrupted run's."""
     kw = dict(cells=40, t_end=0.02, times=(0.0, 0.005, 0.01, 0.015, 0.02), progress=False)
     straight = runner.run("rigid-imbibition", **kw)
-    real_step, calls = Stepper.step, []
-
-    def step(self, *args, **kwargs):
-        calls.append(self.t)
-        if len(calls) == 25:
-            raise KeyboardInterrupt
-        return real_step(self, *args, **kwargs)
-
-    ck = str(tmp_path / "ck.npz")
+    ck, calls = str(tmp_path / "ck.npz"), []
     with monkeypatch.context() as m:
-        m.setattr(Stepper, "step", step)
+        m.setattr(Stepper, "step", _ctrl_c_at_step(25, calls))
         with pytest.raises(KeyboardInterrupt):
             runner.run("rigid-imbibition", checkpoint=ck, out=str(tmp_path / "a"), **kw)
     assert 0.005 < calls[-1] < 0.02   # interrupted after some snapshots, before the end
