@@ -146,27 +146,22 @@ def plateau_coexistence(p: Parameters, steps: int = 40, guess: Optional[Tuple] =
     :data:`ANCHOR` to ``p`` in ``steps`` equal steps of the parameters :data:`CONTINUED`
     (halving a step that fails).  Raises ``RuntimeError`` if no three distinct states solve
     the equations (no plateau: e.g. chi_gl or chi_gs too small for a cavity)."""
+    def to_z(pairs):
+        pairs = np.array(pairs, float)
+        return np.ravel(np.column_stack([logit(pairs[:, 1]), logit(pairs[:, 0] / (1.0 - pairs[:, 1]))]))
+
     if guess is not None:
-        path = [p]
-        g = np.array(guess, float)
+        z, res, ok = _solve(p, to_z(guess))
     else:
-        base, _ = preset(ANCHOR["preset"])
-        base = base.replace(chi_gl=ANCHOR["chi_gl"])
-        g = np.array(ANCHOR["guess"], float)
+        base = preset(ANCHOR["preset"])[0].replace(chi_gl=ANCHOR["chi_gl"])
         start = np.array([getattr(base, k) for k in CONTINUED])
         end = np.array([getattr(p, k) for k in CONTINUED])
-        path = [p.replace(**dict(zip(CONTINUED, map(float, start + (end - start) * t))))
-                for t in np.linspace(0.0, 1.0, steps + 1)]
-    z = np.ravel(np.column_stack([logit(g[:, 1]), logit(g[:, 0] / (1.0 - g[:, 1]))]))
-    if guess is not None:
-        z, res, ok = _solve(p, z)
-    else:
-        z, res, ok = _solve(path[0], z)
-        t_done, t_step, start_p = 0.0, 1.0 / steps, path[0]
+        along = lambda t: p.replace(**dict(zip(CONTINUED, map(float, start + (end - start) * t))))
+        z, res, ok = _solve(along(0.0), to_z(ANCHOR["guess"]))
+        t_done, t_step = 0.0, 1.0 / steps
         while ok and t_done < 1.0:
             t = min(1.0, t_done + t_step)
-            q = p.replace(**dict(zip(CONTINUED, map(float, start + (end - start) * t))))
-            z_new, res, ok_new = _solve(q, z)
+            z_new, res, ok_new = _solve(along(t), z)
             if ok_new:
                 z, t_done, t_step = z_new, t, min(2.0 * t_step, 1.0 / steps)
             elif t_step > 1e-4:
