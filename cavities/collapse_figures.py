@@ -350,7 +350,10 @@ def _plot_4_3(results, png):
 #: the piston, and on retraction (4.5) draws fluid in at the boundary cell's composition:
 #: gas (the run's gas total went from 0.13 to 0.52 and no cavity re-formed).  The full
 #: compaction at delta = 0.588 (the solid's own volume) is rejected by the scene.
-FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.40, retract_to=0.0)
+#: retract_to = 0.1: the cavity re-forms near delta = 0.26; retracting on to 0, a run crawled
+#: near delta = 0.026 (two re-formed cavities split by a 2-3 cell solid layer: dt 1e-5 - 1e-2,
+#: 860 rejected steps, 24 time units in 40 min; docs/collapse.md).
+FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.40, retract_to=0.1)
 #: quick: the Fig 4.2 parameters (chi_gs = 1.5: collapse by delta ~ 0.25 instead of ~0.5)
 FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=QUICK_DELTA_STAR, retract_to=0.0)
 
@@ -389,11 +392,11 @@ def cycle_numbers(diag: cd.CollapseDiagnostics, reform_fraction=0.5):
     """Collapse and re-formation of a compression-relaxation cycle (§4.2).
 
     Collapse: delta_2 of the advance and sigma bar just before it (the end of the plateau).
-    Re-formation: the first retracting snapshot whose cavity exceeds ``reform_fraction``
-    times the initial one (the jump Delta_g -> ~Delta_g0 of Fig 4.4), its delta and the
-    sigma bar of the retracting snapshot just before it (the stress from which the jump
-    happens) and just after."""
-    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_size", "sigma_bar"))
+    Re-formation: the first retracting snapshot whose solid-free length (``cavity_total``: a
+    cavity can re-form away from the wall) exceeds ``reform_fraction`` times the initial
+    cavity (the jump Delta_g -> ~Delta_g0 of Fig 4.4), its delta and the sigma bar of the
+    retracting snapshot just before it (the stress from which the jump happens) and just after."""
+    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_total", "sigma_bar"))
     retracting = np.concatenate([[False], np.diff(d) < 0])
     out = dict(delta_collapse=None, sigma_collapse=None, delta_reform=None, sigma_reform=None,
                sigma_after_reform=None, Delta_g_after_reform=None)

@@ -248,6 +248,18 @@ def test_region_diagnostics_of_a_constructed_staircase():
     assert S_core == pytest.approx(0.9, abs=2e-4) and S_bar < 0.8925
 
 
+def test_solid_free_length_counts_a_cavity_away_from_the_wall():
+    """On retraction a cavity can re-form inside the packing: two solid-free runs, one inside
+    (x in [0.5, 0.6]) and one at the wall (from 0.9), are 0.2 long in all; a run touching the
+    piston at x = 0.2 is measured from the piston."""
+    x = 0.2 + 0.8 * (np.arange(800) + 0.5) / 800
+    phi_s = np.where(((x > 0.5) & (x < 0.6)) | (x > 0.9), 0.01, 0.5)
+    h = 0.8 / 800
+    assert cd.solid_free_length(x, phi_s, 0.25, 0.2) == pytest.approx(0.2, abs=2 * h)
+    phi_s = np.where(x < 0.3, 0.01, 0.5)
+    assert cd.solid_free_length(x, phi_s, 0.25, 0.2) == pytest.approx(0.1, abs=h)
+
+
 # -- a short collapse run: the pre-invasion regime ------------------------------------
 @pytest.fixture(scope="module")
 def short_collapse(tmp_path_factory):

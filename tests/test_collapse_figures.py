@@ -68,7 +68,7 @@ def test_fig4_7_delta_star_passes_the_toy_collapse():
 def _diag(delta, cavity, sigma, S=None, inv=math.nan, d2=math.nan):
     n = len(delta)
     S = [math.nan] * n if S is None else S
-    states = [cd.CollapseState(float(i), d, c, c, 0.0, s, g, 1.0, 1.0)
+    states = [cd.CollapseState(float(i), d, c, c, 0.0, s, g, 1.0, 1.0, math.nan, c)
               for i, (d, c, g, s) in enumerate(zip(delta, cavity, sigma, S))]
     return cd.CollapseDiagnostics(states=states, delta_invaded=inv, delta_2=d2,
                                   thresholds=dict(trim=0.15, invaded_min=0.04, solid_free=0.5, gas_rich=0.5))

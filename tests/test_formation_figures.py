@@ -129,14 +129,19 @@ def test_full_fig3_2_matches_published_data(tmp_path):
 
 @pytest.mark.slow
 def test_full_fig3_4_matches_published_data(tmp_path, monkeypatch):
-    """Full-resolution Fig 3.4 with as many realisations as figures/fig3_4.json has (the
-    default 50 take hours): the same formed counts and mean sizes to 1e-3."""
-    ref = json.load(open(os.path.join(HERE, "..", "figures", "fig3_4.json")))
-    monkeypatch.setitem(figures.FIG3_4, "realisations", ref["rows"][0]["runs"])
-    figures.make("fig3_4", str(tmp_path), progress=False)
+    """Full-resolution Fig 3.4, rerunning exactly the committed realisations (the default 50
+    take hours; the committed ones differ in number between the D): the same formed counts and
+    mean sizes to 1e-3."""
+    published = os.path.join(HERE, "..", "figures")
+    ref = json.load(open(os.path.join(published, "fig3_4.json")))
+    names = sorted(n for n in os.listdir(os.path.join(published, "data", "fig3_4"))
+                   if os.path.exists(os.path.join(published, "data", "fig3_4", n, "result.json")))
+    seeds = 1 + max(int(n.split("seed=")[1]) for n in names)
+    monkeypatch.setitem(figures.FIG3_4, "realisations", seeds)
+    figures.make("fig3_4", str(tmp_path), progress=False, cases=names)
     got = json.load(open(os.path.join(tmp_path, "fig3_4.json")))
     for q, want in zip(got["rows"], ref["rows"]):
-        assert (q["D"], q["formed"]) == (want["D"], want["formed"])
+        assert (q["D"], q["runs"], q["formed"]) == (want["D"], want["runs"], want["formed"])
         if want["formed"]:
             assert q["mean"] == pytest.approx(want["mean"], abs=1e-3)
 

@@ -11,6 +11,8 @@ totals (``result.meta["totals"][i]["delta"]``).  Definitions and thresholds:
   phi_s = 1 - phi is below ``solid_free`` (0.5) times the relaxed 1 - phi_0 (the midpoint
   of the packing-cavity jump of phi_s); Delta_g is the physical distance from the
   interpolated crossing of that level to the wall, 0 when the last cell holds solid.
+  ``cavity_total`` adds every solid-free run, wherever it is (on retraction a cavity can
+  re-form inside the packing, away from the wall).
 * **gas-rich region**: the run of cells at the right wall with gas saturation
   S_g = phi_g/phi above ``gas_rich`` (0.5); the **invaded region** is its part that holds
   solid, of size B = (gas-rich size) - Delta_g, and S_g bar is the mean S_g over it
@@ -63,6 +65,7 @@ class CollapseState:
     gas: float              # physical totals
     solid: float
     S_g_core: float = math.nan   # S_g over the invaded region without its diffuse edges
+    cavity_total: float = math.nan   # solid-free length anywhere (a cavity may re-form inside)
 
 
 @dataclass
@@ -103,6 +106,17 @@ def _size_at_wall(x, f, level, above, x_left):
     if a == 0:
         return float(1.0 - x_left), 0
     return float(1.0 - _crossing(x, f, a - 1, a, level, math.inf)), a
+
+
+def solid_free_length(x, phi_s, level, x_left):
+    """Total physical length where phi_s < ``level``, every run measured between its
+    interpolated crossings (from the piston ``x_left`` or to the wall x = 1 at the ends)."""
+    total, n = 0.0, len(x)
+    for a, b in _runs(phi_s < level, periodic=False):
+        left = x_left if a == 0 else _crossing(x, phi_s, a - 1, a, level, math.inf)
+        right = 1.0 if b == n else _crossing(x, phi_s, b - 1, b, level, math.inf)
+        total += right - left
+    return float(total)
 
 
 def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5, edge=None):
@@ -156,9 +170,11 @@ def diagnose_collapse(result, p: Optional[Parameters] = None, solid_free=0.5, ga
         fields = {k: v[i] for k, v in result.fields.items()}
         cav, rich, inv, S_bar, sig, S_core = diagnose_region(result.x, fields, delta, p, solid_free, gas_rich)
         tot = totals[i] if i < len(totals) else {}
+        x = delta + (1.0 - delta) * np.asarray(result.x, float)
+        anywhere = solid_free_length(x, 1.0 - np.asarray(fields["phi"], float), solid_free * (1.0 - p.phi0), delta)
         out.states.append(CollapseState(float(t), float(delta), cav, rich, inv, S_bar, sig,
                                         float(tot.get("gas", math.nan)), float(tot.get("solid", math.nan)),
-                                        S_core))
+                                        S_core, anywhere))
     B, cav, d, sig = (out.column(k) for k in ("invaded_size", "cavity_size", "delta", "sigma_bar"))
     advancing = np.concatenate([[True], np.diff(d) >= 0])
     first = np.flatnonzero((B > invaded_min) & advancing)
