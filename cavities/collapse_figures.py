@@ -352,7 +352,7 @@ def _plot_4_3(results, png):
 #: compaction at delta = 0.588 (the solid's own volume) is rejected by the scene.
 #: retract_to = 0.1: the cavity re-forms near delta = 0.26; retracting on to 0, a run crawled
 #: near delta = 0.026 (two re-formed cavities split by a 2-3 cell solid layer: dt 1e-5 - 1e-2,
-#: 860 rejected steps, 24 time units in 40 min; docs/collapse.md).
+#: 860 rejected steps, 26 time units in 20 min; docs/collapse.md).
 FIG4_4 = dict(D=0.5, chi_gs=3.0, delta_star=0.40, retract_to=0.1)
 #: quick: the Fig 4.2 parameters (chi_gs = 1.5: collapse by delta ~ 0.25 instead of ~0.5)
 FIG4_4_QUICK = dict(D=0.5, chi_gs=1.5, delta_star=QUICK_DELTA_STAR, retract_to=0.0)
