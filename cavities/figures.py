@@ -535,9 +535,11 @@ def _plot_3_4(results, png):
     for q in rows:
         if q["formed"] < q["runs"]:
             ax.annotate(f"{q['formed']}/{q['runs']}", (q["D"], 0.005), fontsize=8, ha="center")
-    runs = max(q["runs"] for q in rows)
+    counts = sorted({q["runs"] for q in rows})
+    per_D = (f"{counts[0]} realisation{'s' if counts[0] > 1 else ''} per D" if len(counts) == 1 else
+             "realisations per D: " + ", ".join(f"{q['runs']}" for q in rows))
     ax.set(xlabel=r"$\mathcal{D}$", ylabel=r"$\Delta_g$", ylim=(0, 0.2), xlim=(min(Ds) - 0.2, max(Ds) + 0.2),
-           title=f"{runs} realisation{'s' if runs > 1 else ''} per D; labels: runs that formed cavities")
+           title=f"{per_D}; labels: runs that formed cavities")
     ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout()
     fig.savefig(png, dpi=150)
