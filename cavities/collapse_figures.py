@@ -415,12 +415,13 @@ def _plot_4_4(results, png):
     import matplotlib.pyplot as plt
     r = results["cycle"]
     diag = cd.diagnose_collapse(r)
-    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_size", "sigma_bar"))
+    # the solid-free length anywhere: on retraction the cavity re-forms inside the packing
+    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_total", "sigma_bar"))
     back = np.concatenate([[False], np.diff(d) < 0])
     turn = int(np.argmax(d))
     cyc = cycle_numbers(diag)
     fig, axes = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
-    for ax, y, label in ((axes[0], cav, r"$\Delta_g$"), (axes[1], sig, r"$\bar\sigma$")):
+    for ax, y, label in ((axes[0], cav, r"$\Delta_g$ (solid-free length)"), (axes[1], sig, r"$\bar\sigma$")):
         ax.plot(d[:turn + 1], y[:turn + 1], "k-", lw=1.3, label="advancing")
         ax.plot(d[turn:], y[turn:], "k--", lw=1.3, label="retracting")
         ax.set_ylabel(label)
@@ -434,7 +435,7 @@ def _plot_4_4(results, png):
         dp = cd.diagnose_collapse(rp)
         pp = rp.meta["parameters"]
         label = rf"partial ($\chi_{{gs}}$ = {pp['chi_gs']:g}, to $\delta$ = {dp.column('delta').max():.3g})"
-        for ax, key in ((axes[0], "cavity_size"), (axes[1], "sigma_bar")):
+        for ax, key in ((axes[0], "cavity_total"), (axes[1], "sigma_bar")):
             ax.plot(dp.column("delta"), dp.column(key), color="tab:orange", lw=1.0, label=label)
         partial = dict(case_numbers(rp), **branch_difference(dp))
         axes[0].legend(fontsize=7)

@@ -335,13 +335,15 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
 
 def test_fig4_4_published_runs_show_hysteresis_and_a_reversible_partial_cycle(tmp_path):
     """§4.2 on the committed Fig 4.4 runs: after complete collapse the cavity re-forms on
-    retraction suddenly, at a smaller delta and a lower stress than it collapsed, back to
-    about its initial size; the cycle stopped before the collapse (delta* = 0.224) retraces
+    retraction suddenly (inside the packing, away from the wall), at a smaller delta and a lower
+    stress than it collapsed (measured: 0.2575 and 0.770 against 0.3617 and 1.461), back to
+    about its initial size (0.147 against 0.180); the cycle stopped before the collapse (delta* = 0.224) retraces
     its advance (Delta_g within 5e-3, sigma bar within 0.01; measured 1.2e-3 and 4.6e-3)."""
     s = _replot_published("fig4_4", tmp_path)
     assert s["delta_collapse"] is not None and s["delta_reform"] is not None
     assert s["delta_reform"] < s["delta_collapse"] and s["sigma_reform"] < s["sigma_collapse"]
     assert s["Delta_g_after_reform"] > 0.8 * s["Delta_g_start"]
+    _agrees_with_coexistence([s])   # the chi_gs = 3 plateau: 1.4611 against 1.4581
     part = s["partial"]
     assert part["delta_2"] is None and part["delta_turn"] == pytest.approx(0.224)
     assert part["max_diff_cavity_size"] < 5e-3 and part["max_diff_sigma_bar"] < 0.01
