@@ -345,7 +345,7 @@ def _plot_4_3(results, png):
 
 
 # -- Fig 4.4 ---------------------------------------------------------------------------
-#: delta* = 0.40: past the collapse (delta_2 = 0.3675 at chi_gs = 3) while liquid-saturated
+#: delta* = 0.40: past the collapse (delta_2 = 0.362 at chi_gs = 3) while liquid-saturated
 #: packing still separates the invaded gas from the piston.  Further (0.45) the gas reaches
 #: the piston, and on retraction (4.5) draws fluid in at the boundary cell's composition:
 #: gas (the run's gas total went from 0.13 to 0.52 and no cavity re-formed).  The full
