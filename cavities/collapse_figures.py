@@ -388,22 +388,24 @@ def branch_difference(diag: cd.CollapseDiagnostics):
     return out
 
 
-def cycle_numbers(diag: cd.CollapseDiagnostics, reform_fraction=0.5):
+def cycle_numbers(diag: cd.CollapseDiagnostics):
     """Collapse and re-formation of a compression-relaxation cycle (§4.2).
 
     Collapse: delta_2 of the advance and sigma bar just before it (the end of the plateau).
-    Re-formation: the first retracting snapshot whose solid-free length (``cavity_total``: a
-    cavity can re-form away from the wall) exceeds ``reform_fraction`` times the initial
-    cavity (the jump Delta_g -> ~Delta_g0 of Fig 4.4), its delta and the sigma bar of the
-    retracting snapshot just before it (the stress from which the jump happens) and just after."""
+    Re-formation: the first retracting snapshot after the collapse where a solid-free region
+    longer than ``invaded_min`` (4 sqrt(Gamma)) exists anywhere (``cavity_total``: the cavity
+    re-opens inside the packing, then may grow to the wall), its delta, its size and the sigma
+    bar of the retracting snapshot just before it (the stress from which the jump happens) and
+    just after."""
     d, cav, sig = (diag.column(k) for k in ("delta", "cavity_total", "sigma_bar"))
     retracting = np.concatenate([[False], np.diff(d) < 0])
     out = dict(delta_collapse=None, sigma_collapse=None, delta_reform=None, sigma_reform=None,
                sigma_after_reform=None, Delta_g_after_reform=None)
-    if math.isfinite(diag.delta_2):
-        i2 = int(np.flatnonzero(d == diag.delta_2)[0])
-        out.update(delta_collapse=float(diag.delta_2), sigma_collapse=float(sig[max(i2 - 1, 0)]))
-    back = np.flatnonzero(retracting & (cav > reform_fraction * cav[0]))
+    if not math.isfinite(diag.delta_2):
+        return out
+    i2 = int(np.flatnonzero(d == diag.delta_2)[0])
+    out.update(delta_collapse=float(diag.delta_2), sigma_collapse=float(sig[max(i2 - 1, 0)]))
+    back = np.flatnonzero(retracting & (np.arange(len(d)) > i2) & (cav > diag.thresholds["invaded_min"]))
     if back.size:
         i = int(back[0])
         out.update(delta_reform=float(d[i]), sigma_reform=float(sig[i - 1]),
