@@ -119,6 +119,18 @@ def mixing_energy(phi_g, phi, p):
             + p.chi_gl * phi_g * phi_l + p.chi_gsl * phi_g * phi_s * phi_l)
 
 
+def mixing_energy_gradient(phi_g, phi, p):
+    """(d psi_mix/d phi_g at fixed phi_s, d psi_mix/d phi_s at fixed phi_g) of
+    :func:`mixing_energy` (phi_l = 1 - phi_g - phi_s takes up the change).  The first is
+    Pi_g - Pi_l of (2.40), the gas-liquid exchange potential."""
+    phi_l = phi - phi_g
+    phi_s = 1.0 - phi
+    Pi_g, Pi_l = interaction_potentials(phi_g, phi, p)
+    d_solid = (-(np.log(phi_l) + 1.0) + (p.chi_gs - p.chi_gl) * phi_g
+               + p.chi_gsl * phi_g * (phi_l - phi_s))
+    return Pi_g - Pi_l, d_solid
+
+
 def interaction_potentials(phi_g, phi, p):
     """(Pi_g, Pi_l) of (2.40); (2.40b) printed with chi_gst, read as chi_gsl.
 

@@ -46,7 +46,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe()}
-    status, message, interrupted = "complete", "", False
+    status, message = "complete", ""
     try:
         stepper.run(t_end, trackers)
         if stop and stop.reached is not None:
@@ -57,7 +57,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
         status, message = "failed", str(err)
         snaps.record(stepper)  # the last accepted state
     except KeyboardInterrupt:  # Ctrl-C: keep what was computed, then stop
-        status, message, interrupted = "interrupted", f"interrupted at t = {stepper.t:.6g}", True
+        status, message = "interrupted", f"interrupted at t = {stepper.t:.6g}"
         snaps.record(stepper)
     meta.update(status=status, message=message, t_reached=stepper.t,
                 steady_time=stop.reached if stop and stop.status == "steady" else None,
@@ -72,7 +72,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                     fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta)
     if out:
         result.save(out, fmt=fmt)
-    if interrupted:
+    if status == "interrupted":
         raise KeyboardInterrupt(message + (f"; results so far saved in {out}" if out else ""))
     if status == "failed":
         where = f"; results up to t = {stepper.t:.6g} saved in {out}" if out else ""

@@ -239,7 +239,7 @@ def test_region_diagnostics_of_a_constructed_staircase():
     S_inv = 0.9 - 0.35 * np.exp(-(x - 0.5) / 0.005)
     phi_g = np.where(x < 0.5, 0.01, np.where(x < 0.7, S_inv * phi, 0.98))
     sigma = np.full(n, -0.3)
-    cav, rich, inv, S_bar, sig, S_core = cd.diagnose_region(
+    cav, rich, inv, S_bar, sig, S_core, _ = cd.diagnose_region(
         xs, dict(phi_g=phi_g, phi=phi, d=0 * xs, sigma=sigma), delta, p)
     h = (1 - delta) / n
     assert cav == pytest.approx(0.3, abs=h) and inv == pytest.approx(0.2, abs=2 * h)

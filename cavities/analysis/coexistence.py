@@ -21,7 +21,7 @@ gas saturation S_g bar of the invaded region: the thermodynamic content of the f
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, Optional, Tuple
 
 import numpy as np
@@ -34,36 +34,33 @@ from ..parameters import Parameters, preset
 PHASES = ("uninvaded", "invaded", "cavity")
 
 
-def free_energy(phi_g, phi_s, p: Parameters):
-    """f(phi_g, phi_s): mixing (2.20) + elastic (2.22a) + damage (2.23) energy per unit current
-    volume of a uniform state, with d = d(J) (L_d -> 0)."""
+def free_energy_and_gradient(phi_g, phi_s, p: Parameters):
+    """(f, df/dphi_g at fixed phi_s, df/dphi_s at fixed phi_g) of a uniform state: f is the
+    mixing (2.20) + elastic (2.22a) + damage (2.23) energy per unit current volume with
+    d = d(J) (L_d -> 0).
+
+    The mixing part's gradient is :func:`cavities.physics.mixing_energy_gradient`; the elastic
+    part e(J)/J, J = (1 - phi0)/phi_s, has d/dphi_s = -(sigma' - e/J)/phi_s, with de/dJ =
+    sigma' (2.41) at d = d(J) (the damage term is stationary in d there)."""
     phi_g, phi_s = np.asarray(phi_g, float), np.asarray(phi_s, float)
     phi = 1.0 - phi_s
-    d = physics.damage_local(phi, p)
-    zero = np.zeros_like(phi)
-    parts = physics.free_energy_densities(phi_g, phi, d, zero, zero, zero, p)
-    return parts["mixing"] + parts["elastic"] + parts["damage"]
-
-
-def free_energy_gradient(phi_g, phi_s, p: Parameters):
-    """(df/dphi_g at fixed phi_s, df/dphi_s at fixed phi_g).
-
-    df/dphi_g = Pi_g - Pi_l (2.40).  df/dphi_s: the mixing part's derivative at fixed phi_g
-    (phi_l = 1 - phi_g - phi_s shrinks), and for the elastic part e(J)/J, J = (1 - phi0)/phi_s,
-    d/dphi_s = -(sigma' - e/J)/phi_s, with de/dJ = sigma' (2.41) at d = d(J) (the damage term
-    is stationary in d there)."""
-    phi_g, phi_s = np.asarray(phi_g, float), np.asarray(phi_s, float)
-    phi = 1.0 - phi_s
-    phi_l = phi - phi_g
-    Pi_g, Pi_l = physics.interaction_potentials(phi_g, phi, p)
-    mixing_s = (-(np.log(phi_l) + 1.0) + p.chi_gs * phi_g - p.chi_gl * phi_g
-                + p.chi_gsl * phi_g * (phi_l - phi_s))
     d = physics.damage_local(phi, p)
     zero = np.zeros_like(phi)
     parts = physics.free_energy_densities(phi_g, phi, d, zero, zero, zero, p)
     e_over_J = parts["elastic"] + parts["damage"]
-    elastic_s = -(physics.effective_stress(phi, d, p) - e_over_J) / phi_s
-    return Pi_g - Pi_l, mixing_s + elastic_s
+    f_g, mixing_s = physics.mixing_energy_gradient(phi_g, phi, p)
+    f_s = mixing_s - (physics.effective_stress(phi, d, p) - e_over_J) / phi_s
+    return parts["mixing"] + e_over_J, f_g, f_s
+
+
+def free_energy(phi_g, phi_s, p: Parameters):
+    """f(phi_g, phi_s) of :func:`free_energy_and_gradient`."""
+    return free_energy_and_gradient(phi_g, phi_s, p)[0]
+
+
+def free_energy_gradient(phi_g, phi_s, p: Parameters):
+    """(df/dphi_g, df/dphi_s) of :func:`free_energy_and_gradient`."""
+    return free_energy_and_gradient(phi_g, phi_s, p)[1:]
 
 
 @dataclass(frozen=True)
@@ -88,7 +85,6 @@ class Coexistence:
     B: float
     omega: float
     residual: float
-    parameters: Dict = field(default_factory=dict, repr=False)
 
     @property
     def sigma_plat(self) -> float:
@@ -117,8 +113,7 @@ def _unpack(z):
 
 def _residual(z, p):
     g, s = _unpack(z)
-    f = free_energy(g, s, p)
-    fg, fs = free_energy_gradient(g, s, p)
+    f, fg, fs = free_energy_and_gradient(g, s, p)
     A, B = fg[0], fs[0]
     omega = f - A * g - B * s
     return np.concatenate([fg[1:] - A, fs[1:] - B, omega[1:] - omega[0]])
@@ -171,11 +166,11 @@ def plateau_coexistence(p: Parameters, steps: int = 40, guess: Optional[Tuple] =
     if not ok:
         raise RuntimeError(f"no three-state coexistence found for {p.as_dict()} (residual {res:.1e})")
     g, s = _unpack(z)
-    fg, fs = free_energy_gradient(g, s, p)
+    f, fg, fs = free_energy_and_gradient(g, s, p)
     A, B = float(fg[0]), float(fs[0])
-    omega = float(free_energy(g[0], s[0], p) - A * g[0] - B * s[0])
+    omega = float(f[0] - A * g[0] - B * s[0])
     states = [_state(g[k], s[k], p) for k in range(3)]
-    return Coexistence(*states, A=A, B=B, omega=omega, residual=res, parameters=p.as_dict())
+    return Coexistence(*states, A=A, B=B, omega=omega, residual=res)
 
 
 def coexistence_curve(p: Parameters, name: str, values) -> list:

@@ -120,10 +120,11 @@ def solid_free_length(x, phi_s, level, x_left):
 
 
 def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5, edge=None):
-    """(Delta_g, gas-rich size, B, S_g bar, sigma bar, S_g core) of one snapshot on the mapped
-    mesh.  S_g core is the mean S_g over the invaded cells farther than ``edge`` (default
-    3 sqrt(Gamma), where the profiles have settled to 1e-3) from both of its ends: the uniform
-    state that the plateau coexistence predicts (:mod:`cavities.analysis.coexistence`)."""
+    """(Delta_g, gas-rich size, B, S_g bar, sigma bar, S_g core, solid-free length anywhere) of
+    one snapshot on the mapped mesh.  S_g core is the mean S_g over the invaded cells farther
+    than ``edge`` (default 3 sqrt(Gamma), where the profiles have settled to 1e-3) from both of
+    its ends: the uniform state that the plateau coexistence predicts
+    (:mod:`cavities.analysis.coexistence`)."""
     if edge is None:
         edge = 3.0 * math.sqrt(max(p.Gamma, 0.0))
     phi_g, phi = (np.asarray(fields[k], float) for k in ("phi_g", "phi"))
@@ -133,7 +134,8 @@ def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5, edge
     L = 1.0 - delta
     x = delta + L * np.asarray(x_star, float)
     phi_s, S = 1.0 - phi, phi_g / phi
-    cavity, a_cav = _size_at_wall(x, phi_s, solid_free * (1.0 - p.phi0), False, delta)
+    level = solid_free * (1.0 - p.phi0)
+    cavity, a_cav = _size_at_wall(x, phi_s, level, False, delta)
     rich, a_rich = _size_at_wall(x, S, gas_rich, True, delta)
     invaded = max(rich - cavity, 0.0)
     S_bar = S_core = math.nan
@@ -143,7 +145,8 @@ def diagnose_region(x_star, fields, delta, p, solid_free=0.5, gas_rich=0.5, edge
         core = (x > 1.0 - rich + edge) & (x < 1.0 - cavity - edge)
         if core.any():
             S_core = float(np.mean(S[core]))
-    return cavity, rich, invaded, S_bar, float(-np.asarray(sigma)[0]), S_core
+    anywhere = solid_free_length(x, phi_s, level, delta)
+    return cavity, rich, invaded, S_bar, float(-np.asarray(sigma)[0]), S_core, anywhere
 
 
 def piston_positions(result):
@@ -168,10 +171,9 @@ def diagnose_collapse(result, p: Optional[Parameters] = None, solid_free=0.5, ga
                                               invaded_min=invaded_min, trim=trim))
     for i, (t, delta) in enumerate(zip(result.t, deltas)):
         fields = {k: v[i] for k, v in result.fields.items()}
-        cav, rich, inv, S_bar, sig, S_core = diagnose_region(result.x, fields, delta, p, solid_free, gas_rich)
+        cav, rich, inv, S_bar, sig, S_core, anywhere = diagnose_region(result.x, fields, delta, p,
+                                                                        solid_free, gas_rich)
         tot = totals[i] if i < len(totals) else {}
-        x = delta + (1.0 - delta) * np.asarray(result.x, float)
-        anywhere = solid_free_length(x, 1.0 - np.asarray(fields["phi"], float), solid_free * (1.0 - p.phi0), delta)
         out.states.append(CollapseState(float(t), float(delta), cav, rich, inv, S_bar, sig,
                                         float(tot.get("gas", math.nan)), float(tot.get("solid", math.nan)),
                                         S_core, anywhere))
