@@ -75,6 +75,8 @@ def build_parser():
     f.add_argument("--cases", nargs="+", metavar="PATTERN",
                    help="compute only the cases whose names match these shell patterns; "
                         "plot from all the figure's cases on disk")
+    f.add_argument("--workers", type=int, metavar="N",
+                   help="processes for the simulation sweep (default: one per core)")
     p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
     p.add_argument("id")
     p.add_argument("--quick", action="store_true")
@@ -176,7 +178,7 @@ def main(argv=None):
         elif args.command == "figure":
             from . import figures
             print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,
-                               cases=args.cases))
+                               cases=args.cases, workers=args.workers))
         elif args.command == "replot":
             from . import figures
             base = os.path.join(args.out, "quick") if args.quick else args.out

@@ -74,22 +74,29 @@ def load_data(folder):
 
 
 def _matches(meta, case):
-    """A cached run is reused when its status is a finished one and its preset, scene
-    options (all of them, defaults included), the parameters the case sets, resolution,
-    end time and output times are what ``case`` resolves to now: a changed option default
-    is recomputed, not silently reused.  An option the cached run does not list is one
+    """A cached run is reused when its status is a finished one and its preset, parameters
+    and scene options (all of them, defaults included), resolution, end time and output
+    times are what ``case`` resolves to now: a changed default is recomputed, not silently
+    reused, and a run found under another case's name must agree in every parameter, not
+    only in those the case sets.  A parameter or option the cached run does not list is one
     added later, whose default keeps the old behaviour."""
     from .scenes import setup
     if meta.get("scene") != case.scene or meta.get("status") not in FINISHED:
         return False
-    scene, _, options, cells, t_end, times = setup(case.scene, case.preset, case.set_values,
-                                                   case.cells, case.t_end, case.times)
+    scene, resolved, options, cells, t_end, times = setup(case.scene, case.preset, case.set_values,
+                                                          case.cells, case.t_end, case.times)
     params, opts = meta.get("parameters", {}), meta.get("options", {})
     return (meta.get("preset") == (case.preset or scene.preset)
             and meta.get("cells") == cells and meta.get("t_end") == t_end
             and meta.get("times") == list(times)
-            and all(opts.get(k, v) == v for k, v in _jsonable(options).items())
-            and all(params.get(k, opts.get(k)) == v for k, v in case.set_values.items()))
+            and all(params.get(k, v) == v for k, v in _jsonable(resolved.as_dict()).items())
+            and all(opts.get(k, v) == v for k, v in _jsonable(options).items()))
+
+
+def check_workers(workers):
+    """``workers`` must be None (one per core) or a whole number >= 1."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ParameterError(f"workers={workers!r} is not allowed; allowed: a whole number >= 1")
 
 
 def select_cases(cases, patterns):
@@ -105,13 +112,13 @@ def select_cases(cases, patterns):
     return [c for c in cases if any(fnmatch.fnmatchcase(c.name, pat) for pat in patterns)]
 
 
-def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None):
+def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None, workers=None):
     """Run (or reuse) every case of ``fig`` (or those matching the name patterns ``cases``);
     returns {case name: Result}.
 
     The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local
-    process pool, or ``executor``: any concurrent.futures executor or a Dask
-    client).  A cached case is reused when :func:`_matches` accepts it; failed
+    process pool of ``workers`` processes (default: one per core), or ``executor``: any
+    concurrent.futures executor or a Dask client).  A cached case is reused when :func:`_matches` accepts it; failed
     cases are rerun; a case that another figure under ``data_dir`` has already run with the
     same settings is copied from there.  If any case fails, the others still finish and are saved,
     then ``RunFailed`` names the failed ones."""
@@ -120,7 +127,7 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None
     # a run another figure of the same data folder already made (same settings) is copied
     share = [os.path.join(data_dir, d) for d in sorted(os.listdir(data_dir))] if os.path.isdir(data_dir) else []
     results = run_sweep(select_cases(fig.cases(quick), cases), os.path.join(data_dir, fig.id), executor=executor,
-                        progress=progress, retry_failed=True, share=share)
+                        max_workers=workers, progress=progress, retry_failed=True, share=share)
     if results.failed:
         from .stepper import RunFailed  # FiPy is imported (cleanly) by run_sweep
         raise RunFailed("; ".join(f"{name}: {msg}" for name, msg in results.failed.items()),
@@ -128,12 +135,14 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None
     return dict(results)
 
 
-def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None):
+def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None):
     """Compute and plot one figure; returns the path of the PNG.  With ``cases`` (shell-style
     name patterns) only the matching cases are computed, and the figure is plotted from every
-    case on disk: a large sweep can be filled in a part at a time."""
+    case on disk: a large sweep can be filled in a part at a time.  ``workers``: processes of
+    the local pool (default one per core; 1 leaves the other cores free)."""
     if fig_id not in FIGURES:
         raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
+    check_workers(workers)
     fig = FIGURES[fig_id]
     base = os.path.join(out_dir, "quick") if quick else out_dir
     if isinstance(fig, AnalyticFigure):
@@ -145,7 +154,7 @@ def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None):
                     wall_time=time.perf_counter() - t0)
         save_data(os.path.join(base, "data", fig_id), arrays, meta)
         return replot(fig_id, base, quick=quick)
-    results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases)
+    results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases, workers=workers)
     return replot(fig_id, base, None if cases else results, quick)
 
 
@@ -184,7 +193,7 @@ CHAPTERS = {
 
 def chapter_main(chapter, argv=None, out="figures"):
     """The body of ``runs/chapterN.py``: make each figure of the chapter
-    (``--quick``, ``--out``, ``--quiet``, ``--only``)."""
+    (``--quick``, ``--out``, ``--quiet``, ``--only``, ``--cases``, ``--workers``)."""
     import argparse
     import time
     fig_ids = CHAPTERS[chapter]
@@ -197,7 +206,11 @@ def chapter_main(chapter, argv=None, out="figures"):
     ap.add_argument("--cases", nargs="+", metavar="PATTERN",
                     help="only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
                          "the figure is plotted from all its cases on disk")
+    ap.add_argument("--workers", type=int, metavar="N",
+                    help="processes for the simulation sweeps (default: one per core)")
     args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        ap.error(f"--workers {args.workers}: allowed range is a whole number >= 1")
     for fig_id in args.only or fig_ids:
         if fig_id not in fig_ids:
             ap.error(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
@@ -206,7 +219,8 @@ def chapter_main(chapter, argv=None, out="figures"):
     total = time.perf_counter()
     for fig_id in args.only or fig_ids:
         t0 = time.perf_counter()
-        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases)
+        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases,
+                   workers=args.workers)
         print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print(f"total {time.perf_counter() - total:.1f} s", flush=True)
 

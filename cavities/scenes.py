@@ -57,6 +57,10 @@ class Scene:
     #: optional ``check(params, options)``: raises ParameterError for settings that are each
     #: in range but not together (called by :func:`setup`, before any work)
     check: Optional[Callable] = None
+    #: optional ``params_from_options(params, options) -> params``: the parameters a run
+    #: actually uses when an option derives one of them (applied by :func:`setup`, so the
+    #: saved parameters, the cache rule and the model all see the same values)
+    params_from_options: Optional[Callable] = None
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -113,7 +117,7 @@ def _liquid_solid_params(p, o):
 
 
 def _build_liquid_solid(scene, domain, p, o):
-    return models.LiquidSolidModel(domain, _liquid_solid_params(p, o), o, np.full(domain.ncells, p.phi0))
+    return models.LiquidSolidModel(domain, p, o, np.full(domain.ncells, p.phi0))
 
 
 # -- rigid imbibition (2.54)-(2.56) ----------------------------------------------
@@ -251,7 +255,7 @@ _register(Scene(
              **_STEP_OPTIONS},
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
-    build=_build_liquid_solid, steady=True, steady_rate=1e-5,
+    build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
 ))
 
 _register(Scene(
@@ -413,6 +417,8 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
     for t in times:
         check("times", t, Range(0.0, t_end))
     scene.stepper_options(options)  # validates step options now
+    if scene.params_from_options is not None:
+        params = scene.params_from_options(params, options)
     if scene.check is not None:
         scene.check(params, options)
     return scene, params, options, int(cells), float(t_end), times
