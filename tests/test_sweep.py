@@ -153,10 +153,10 @@ def test_a_run_with_the_same_settings_in_a_shared_folder_is_copied_not_rerun(poo
                     str(tmp_path / "fourth"), executor=runs, progress=False)
     for folder, share in ((tmp_path / "fifth", [str(tmp_path / "fourth")]), (tmp_path / "fourth", [])):
         runs = InProcess()
-        got = sweep.run_sweep([Case("seed=1 at the preset's chi_gl", "gas-liquid", {"seed": 1}, cells=50,
+        got = sweep.run_sweep([Case("seed=1 at the preset's Mr", "gas-liquid", {"seed": 1}, cells=50,
                                     t_end=2e-5)], str(folder), executor=runs, progress=False, share=share)
-        assert runs.submitted == ["seed=1 at the preset's chi_gl"]
-        assert same(got["seed=1 at the preset's chi_gl"], res["seed=1"])
+        assert runs.submitted == ["seed=1 at the preset's Mr"]
+        assert same(got["seed=1 at the preset's Mr"], res["seed=1"])
 
 
 def test_cases_with_the_same_settings_in_one_sweep_run_once(pooled, tmp_path):
