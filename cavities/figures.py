@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from dataclasses import dataclass
 from typing import Callable, Dict, List
 
@@ -135,6 +136,57 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None
     return dict(results)
 
 
+def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, workers=None):
+    """Run the cases of several figures at once on one local pool of ``workers`` processes
+    (default one per core), so that no core idles while one figure's last long case runs
+    (Chapter 2: the four Fig 2.5 cases beside Figs 2.4 and 2.6).  Each figure's sweep runs in
+    a thread of this process and submits to the shared pool; figures that share a run (the same
+    settings) go one after another in one thread, so the later ones copy it.  The cases stay in
+    their figures' folders, and :func:`make` then plots each figure from the cache.  Returns
+    {figure id: RunFailed} for the figures with failed cases; the other cases are all saved.
+    Ctrl-C stops the pool's workers and is raised again."""
+    import concurrent.futures as cf
+    from .stepper import RunFailed
+    from .sweep import _signature, _stop_pool, local_pool
+    from .cli import _import_fipy_cleanly
+    check_workers(workers)
+    figs = [FIGURES[i] for i in fig_ids if not isinstance(FIGURES[i], AnalyticFigure)]
+    if not figs:
+        return {}
+    _import_fipy_cleanly()  # the case signatures resolve the scenes (FiPy) in this process
+    runs = {f.id: {_signature(c) for c in f.cases(quick)} for f in figs}
+    chains = []
+    for f in figs:
+        linked = [ch for ch in chains if any(runs[f.id] & runs[g.id] for g in ch)]
+        chains = [ch for ch in chains if ch not in linked] + [[g for ch in linked for g in ch] + [f]]
+    data_dir = os.path.join(os.path.join(out_dir, "quick") if quick else out_dir, "data")
+    errors = {}
+    pool = local_pool(workers)
+
+    def run_chain(chain):
+        for fig in chain:
+            try:
+                compute(fig, data_dir, quick, progress, executor=pool)
+            except RunFailed as err:
+                errors[fig.id] = err
+
+    try:
+        with cf.ThreadPoolExecutor(max_workers=len(chains)) as threads:
+            futures = [threads.submit(run_chain, chain) for chain in chains]
+            try:
+                for fut in cf.as_completed(futures):
+                    fut.result()
+            except KeyboardInterrupt:
+                _stop_pool(pool)  # the threads' sweeps then see their futures fail and return
+                print("figures: interrupted; the finished cases are saved (the sweeps above list the "
+                      "stopped ones as failed, not cached); run again to compute the others",
+                      file=sys.stderr, flush=True)
+                raise
+    finally:
+        pool.shutdown(wait=True)
+    return errors
+
+
 def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None):
     """Compute and plot one figure; returns the path of the PNG.  With ``cases`` (shell-style
     name patterns) only the matching cases are computed, and the figure is plotted from every
@@ -217,12 +269,25 @@ def chapter_main(chapter, argv=None, out="figures"):
     if args.cases and len(args.only or ()) != 1:
         ap.error("--cases needs exactly one figure in --only")
     total = time.perf_counter()
-    for fig_id in args.only or fig_ids:
+    chosen = args.only or fig_ids
+    failed = {}
+    if not args.cases and sum(not isinstance(FIGURES[i], AnalyticFigure) for i in chosen) > 1:
+        # all the figures' runs first, on one pool; then each figure is plotted from the cache
+        failed = compute_together(chosen, args.out, quick=args.quick, progress=not args.quiet,
+                                  workers=args.workers)
+        print(f"runs of {', '.join(i for i in chosen if not isinstance(FIGURES[i], AnalyticFigure))}: "
+              f"{time.perf_counter() - total:.1f} s", flush=True)
+    for fig_id in chosen:
+        if fig_id in failed:
+            print(f"{fig_id}: not plotted: {failed[fig_id]}", file=sys.stderr, flush=True)
+            continue
         t0 = time.perf_counter()
         png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases,
                    workers=args.workers)
         print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print(f"total {time.perf_counter() - total:.1f} s", flush=True)
+    if failed:
+        raise next(iter(failed.values()))
 
 
 def _shades(n, cmap):

@@ -186,6 +186,14 @@ def _as_executor(executor):
     return executor, type(executor).__name__
 
 
+def local_pool(workers=None):
+    """The sweeps' default executor: a ``spawn`` process pool (no FiPy state is inherited) of
+    ``workers`` processes (default one per core), each started by :func:`_init_worker`."""
+    workers = workers or os.cpu_count() or 1
+    return cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
+                                  mp_context=multiprocessing.get_context("spawn"))
+
+
 def _stop_pool(pool):
     """End a local pool now: end running workers, cancel what has not started."""
     if hasattr(pool, "terminate_workers"):  # Python >= 3.14
@@ -298,8 +306,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     label = ""
     if own:
         workers = max_workers or min(len(todo), os.cpu_count() or 1)
-        executor = cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
-                                          mp_context=multiprocessing.get_context("spawn"))
+        executor = local_pool(workers)
         label = f"{workers} process{'es' if workers > 1 else ''}"
     elif todo:
         executor, label = _as_executor(executor)

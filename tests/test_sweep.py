@@ -314,3 +314,43 @@ def test_dask_local_cluster_gives_the_same_results(pooled, tmp_path):
     log = json.load(open(tmp_path / "sweep.json"))["cases"]
     assert {e["pid"] for e in log.values()} <= worker_pids
     assert all(0 < m < sweep.RSS_LIMIT_MIB for m in res.peak_rss_mib.values())
+
+
+def test_a_chapter_runs_its_figures_cases_on_one_shared_pool(pooled, tmp_path, monkeypatch):
+    """compute_together: the cases of three figures on one pool of 2 processes (so at most 2
+    worker pids in all); the figure that shares a run with another waits for it and copies it;
+    a figure with a failed case is reported, the others are complete and equal the pool's runs."""
+    from cavities import figures
+    twin = Case("same as seed=0", "gas-liquid", {"seed": 0}, cells=50, t_end=2e-5)
+    test_figures = {"figA": Figure("figA", 2, "a", lambda quick: OK[:2], plot=None),
+                    "figB": Figure("figB", 2, "b", lambda quick: [OK[2], BAD], plot=None),
+                    "figC": Figure("figC", 2, "c", lambda quick: [twin, OK[3]], plot=None)}
+    monkeypatch.setattr(figures, "FIGURES", test_figures)
+    failed = figures.compute_together(list(test_figures), str(tmp_path), progress=False, workers=2)
+    assert list(failed) == ["figB"] and isinstance(failed["figB"], RunFailed)
+    _, res, _ = pooled
+    data = tmp_path / "data"
+    pids = set()
+    for fig_id, names in (("figA", [c.name for c in OK[:2]]), ("figB", [OK[2].name]), ("figC", [OK[3].name])):
+        log = json.load(open(data / fig_id / "sweep.json"))["cases"]
+        for name in names:
+            assert same(sweep._load(str(data / fig_id / name)), res[name])
+            if log[name]["source"] == "run":
+                pids.add(log[name]["pid"])
+    assert 1 <= len(pids) <= 2
+    # figC's twin of figA's seed=0 was copied after figA ran, not run again
+    copied, original = (open(data / f / n / "result.json").read() for f, n in (("figC", twin.name), ("figA", "seed=0")))
+    assert copied == original
+    assert json.load(open(data / "figC" / "sweep.json"))["cases"][twin.name]["source"] == "cache"
+    # the chapter script does the same, then plots each figure from the cache; figB is not
+    # plotted and its failure is raised after the others are done
+    def plot(results, png):
+        open(png, "w").write(",".join(sorted(results)))
+        return {"cases": sorted(results)}
+    monkeypatch.setattr(figures, "FIGURES", {k: Figure(f.id, 2, f.caption, f.cases, plot)
+                                             for k, f in test_figures.items()})
+    monkeypatch.setattr(figures, "CHAPTERS", {2: tuple(test_figures)})
+    with pytest.raises(RunFailed, match="bad: step from t = 0"):
+        figures.chapter_main(2, ["--workers", "2", "--quiet"], out=str(tmp_path))
+    assert open(tmp_path / "figC.png").read() == f"{OK[3].name},{twin.name}"
+    assert os.path.exists(tmp_path / "figA.png") and not os.path.exists(tmp_path / "figB.png")
