@@ -117,10 +117,10 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None
     """Run (or reuse) every case of ``fig`` (or those matching the name patterns ``cases``);
     returns {case name: Result}.
 
-    The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local
-    process pool of ``workers`` processes (default: one per core), or ``executor``: any
-    concurrent.futures executor or a Dask client).  A cached case is reused when :func:`_matches` accepts it; failed
-    cases are rerun; a case that another figure under ``data_dir`` has already run with the
+    The cases run in parallel with :func:`cavities.sweep.run_sweep` (a local process pool
+    of ``workers`` processes, default one per core, or ``executor``: any concurrent.futures
+    executor or a Dask client).  A cached case is reused when :func:`_matches` accepts it;
+    failed cases are rerun; a case that another figure under ``data_dir`` has already run with the
     same settings is copied from there.  If any case fails, the others still finish and are saved,
     then ``RunFailed`` names the failed ones."""
     from .sweep import run_sweep

@@ -66,3 +66,20 @@ def test_no_coexistence_without_a_cavity_is_an_error():
     """Below chi_gs ~ 0.65 (D = 0.5) no three states coexist: gas does not separate."""
     with pytest.raises(RuntimeError, match="no three-state coexistence"):
         co.plateau_coexistence(P.replace(chi_gs=0.3))
+
+
+def test_the_invaded_and_uninvaded_pore_states_merge_at_a_critical_point():
+    """At chi_gsl = 1 (D = 0.5) the saturation gap between the invaded and uninvaded pore states
+    closes as chi_gs rises to 3 (measured 0.335 at 2.8, 0.240 at 2.9, 0.096 at 2.98), with gap^2
+    linear in chi_gs as at a critical point (extrapolated zero: chi_gs = 2.995), and at chi_gs = 3
+    no three states coexist.  The Fig 4.7 run there has no plateau: the gas spreads into the
+    pores as the piston advances, as with chi_gsl = 0 (§4.1.3)."""
+    gaps = []
+    for chi_gs in (2.8, 2.9, 2.98):
+        c = co.plateau_coexistence(P.replace(chi_gs=chi_gs, chi_gsl=1.0), steps=80)
+        gaps.append(c.invaded.S_g - c.uninvaded.S_g)
+    assert gaps[0] > gaps[1] > gaps[2] > 0 and gaps[2] < 0.12
+    chi_c = 2.9 + 0.08 * gaps[1] ** 2 / (gaps[1] ** 2 - gaps[2] ** 2)
+    assert 2.98 < chi_c < 3.0
+    with pytest.raises(RuntimeError, match="no three-state coexistence"):
+        co.plateau_coexistence(P.replace(chi_gs=3.0, chi_gsl=1.0), steps=80)

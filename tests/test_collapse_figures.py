@@ -323,9 +323,16 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
         S = [q["S_g_plat"] for q in b]
         assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1, line
     assert fb["exponent"] < -1
+    # a run without a plateau is one past the critical point where the invaded and uninvaded
+    # pore states of the coexistence merge (chi_gs = 3 at chi_gsl = 1, D = 0.5; test_coexistence):
+    # the gas then spreads into the pores as the piston advances, as with chi_gsl = 0 (§4.1.3)
     for q in s["a"] + s["b"]:
+        assert (q["sigma_plat"] is None) == (q["sigma_plat_coexistence"] is None), q["name"]
+    plateaus = [q for q in s["a"] + s["b"] if q["sigma_plat"] is not None]
+    assert len(plateaus) >= len(s["a"] + s["b"]) - 3
+    for q in plateaus:
         assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
-    _agrees_with_coexistence(s["a"] + s["b"])
+    _agrees_with_coexistence(plateaus)
     # the thermodynamic exponent of the invaded region's liquid: that of its core, about -3.1;
     # the region mean's -2.4 comes from its diffuse edges (docs/collapse.md)
     assert s["fit_liquid_saturation_core"]["exponent"] == pytest.approx(
