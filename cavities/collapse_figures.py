@@ -65,12 +65,22 @@ def plateau_mask(diag: cd.CollapseDiagnostics) -> np.ndarray:
     return (d >= lo) & (d <= hi) & advancing
 
 
+#: plateau snapshots in which the invaded region must have a core for its mean to count.
+#: Fewer means a region that formed within ~0.025 of piston travel before the run ended, whose
+#: core is still filling (Fig 4.7's D = 0.5, chi_gs = 2.5, chi_gsl = 1: 0.8122 ... 0.8165 over
+#: its 6 core snapshots, rising towards the coexisting 0.8185); the runs that reach the
+#: collapse have 11 (the Fig 4.4 cycle) to 100+.
+MIN_CORE_SNAPSHOTS = 10
+
+
 def plateau_saturation(diag: cd.CollapseDiagnostics, column="S_g_invaded") -> float:
     """S_g bar of Fig 4.7b: the mean over the plateau snapshots of the mean gas saturation
     of the invaded region (NaN if there is no plateau); ``column="S_g_core"``: of its core,
-    the diffuse edges left out."""
+    the diffuse edges left out (NaN if fewer than MIN_CORE_SNAPSHOTS snapshots have one)."""
     S = diag.column(column)[plateau_mask(diag)]
     S = S[np.isfinite(S)]
+    if column == "S_g_core" and S.size < MIN_CORE_SNAPSHOTS:
+        return math.nan
     return float(np.mean(S)) if S.size else math.nan
 
 

@@ -285,7 +285,14 @@ def _agrees_with_coexistence(cases):
     to 1e-2 lower, so this separates the two)."""
     for q in cases:
         assert q["sigma_plat"] == pytest.approx(q["sigma_plat_coexistence"], rel=5e-3), q
-        assert q["S_g_core"] == pytest.approx(q["S_g_coexistence"], abs=1e-3), q
+        # no core: a run that ends just after the invasion, its invaded region shorter than the
+        # 6 sqrt(Gamma) = 0.06 a core needs in all but < 3 snapshots (Fig 4.7's D = 0.65,
+        # chi_gs = 3: 0.048 at its delta* = 0.358; D = 0.5, chi_gs = 2.5, chi_gsl = 1: 0.089 in
+        # its last snapshot only).  A run that reaches the collapse has one.
+        if q["S_g_core"] is not None:
+            assert q["S_g_core"] == pytest.approx(q["S_g_coexistence"], abs=1e-3), q
+        else:
+            assert q["delta_2"] is None, q
         assert q["S_g_plat"] < q["S_g_coexistence"] - 3e-3, q
 
 
