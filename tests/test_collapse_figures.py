@@ -331,12 +331,13 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
         assert np.all(np.diff(S) > 0) and 0.8 < S[0] and S[-1] < 1, line
     assert fb["exponent"] < -1
     # a run without a plateau is one past the critical point where the invaded and uninvaded
-    # pore states of the coexistence merge (chi_gs = 3 at chi_gsl = 1, D = 0.5; test_coexistence):
-    # the gas then spreads into the pores as the piston advances, as with chi_gsl = 0 (§4.1.3)
+    # pore states of the coexistence merge (at chi_gsl = 1: chi_gs = 3 for D = 0.5, chi_gs >= 2.5
+    # for D = 0.65; test_coexistence): the gas then spreads into the pores as the piston
+    # advances, as with chi_gsl = 0 (§4.1.3); and every run past it has no plateau
     for q in s["a"] + s["b"]:
         assert (q["sigma_plat"] is None) == (q["sigma_plat_coexistence"] is None), q["name"]
     plateaus = [q for q in s["a"] + s["b"] if q["sigma_plat"] is not None]
-    assert len(plateaus) >= len(s["a"] + s["b"]) - 3
+    assert len(plateaus) >= 0.9 * len(s["a"] + s["b"])
     for q in plateaus:
         assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
     _agrees_with_coexistence(plateaus)
