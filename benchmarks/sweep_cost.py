@@ -2,8 +2,11 @@
 
     python benchmarks/sweep_cost.py [--cells 100,500,1000,2000] [--repeat 10] [--stock]
 
-``--stock`` adds a row per scene with FiPy's own coupled assembly (``sparse_assembly``
-off: every term built once per coupled variable) for comparison.
+``--stock`` adds a row per scene with FiPy's own coupled assembly for comparison:
+``sparse_assembly`` off (every term built once per coupled variable, cell terms through
+operator variables) and FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term)
+instead of :class:`cavities.stepper.LinearLUSolver`'s triplet matrix.  (The constraint
+shortcut of :class:`cavities.terms.DiffusionTerm` stays on in both rows.)
 """
 import argparse
 import os
@@ -24,6 +27,7 @@ def main():
     _import_fipy_cleanly()
     from cavities import scenes
     from cavities.stepper import default_solver
+    import fipy as fp
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
     print("|---|---|" + "---|" * len(args.cells.split(",")))
@@ -32,7 +36,8 @@ def main():
         for n in (int(c) for c in args.cells.split(",")):
             sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
             m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
-            solver = default_solver()
+            solver = default_solver() if sparse else fp.LinearLUSolver(
+                tolerance=1e-12, criterion="unscaled", iterations=3)
             m.update_old()
             m.sweep(1e-7, solver)
             t0 = time.perf_counter()

@@ -34,7 +34,7 @@ import fipy as fp
 
 from . import physics
 from .parameters import ParameterError
-from .terms import (CapillaryPotential, CellCoefficient, GradientPotentials, NewtonFlux,
+from .terms import (CapillaryPotential, CellCoefficient, DiffusionTerm, GradientPotentials, NewtonFlux,
                     NewtonMobilityFlux, NewtonSourceTerm, couple, face_variable)
 
 
@@ -189,7 +189,7 @@ class DamageEquation:
         self.diag, self.dphi, self.const = model.coefficient(), model.coefficient(), model.coefficient()
         self.face = face_variable(model.mesh)
         self.equation = (NewtonSourceTerm(coeff=self.diag, var=d)
-                         - fp.DiffusionTerm(coeff=self.face, var=d)
+                         - DiffusionTerm(coeff=self.face, var=d)
                          - NewtonSourceTerm(coeff=self.dphi, var=phi) == self.const)
 
     def update(self):
@@ -343,7 +343,7 @@ class RigidModel(Model):
         evolution = (fp.TransientTerm(var=S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
                      == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
                                            advection=domain.flow_velocity(speed)))
-        capillary = -fp.DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
+        capillary = -DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
         potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
         self.equation = couple(evolution, potential, variables=(S, mu),
                                sparse=self.options.get("sparse_assembly", True))

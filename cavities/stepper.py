@@ -85,10 +85,89 @@ class StepperOptions:
         return StepperOptions(**d)
 
 
+_TRIPLET_MATRIX_CLASSES = {}
+
+
+def _triplet_matrix_class(base):
+    """``base`` (a SciPy mesh matrix class) that collects its entries as triplets.
+
+    FiPy builds one matrix per term and variable and adds them up: every
+    ``addAt`` and every ``+=`` of two term matrices is a SciPy CSR sum, about
+    250 per sweep of the three-phase model, each dominated by SciPy's per-call
+    overhead rather than by its size.  Here ``addAt`` and ``+=`` only append
+    (values, rows, columns) to a list, and the list becomes one CSR matrix, with
+    duplicates summed, when the matrix is read (by the solver, or by any FiPy
+    operation this class does not defer).  ``zeroEntries`` starts an empty
+    matrix instead of writing zeros into the stored pattern.  The matrix holds
+    the same entries (sums of the same numbers, in another order).
+    """
+    if base not in _TRIPLET_MATRIX_CLASSES:
+        import scipy.sparse as sp
+
+        class TripletMatrix(base):
+            # _csr: the assembled part (None: empty); _pending: (values, rows, cols) to add
+            @property
+            def matrix(self):
+                pending, self._pending = self._pending, []
+                if pending:
+                    data, rows, cols = (np.concatenate(a) for a in zip(*pending))
+                    added = sp.csr_matrix((data, (rows, cols)), shape=self._dims)
+                    self._csr = added if self._csr is None else self._csr + added
+                elif self._csr is None:
+                    self._csr = sp.csr_matrix(self._dims)
+                return self._csr
+
+            @matrix.setter
+            def matrix(self, value):
+                self._csr, self._pending, self._dims = value, [], value.shape
+
+            @matrix.deleter
+            def matrix(self):
+                self._csr, self._pending = None, []
+
+            @property
+            def _shape(self):
+                return self._dims
+
+            def addAt(self, vector, id1, id2):
+                self._pending.append((np.asarray(vector, dtype=float).ravel(),
+                                      np.asarray(id1).ravel(), np.asarray(id2).ravel()))
+
+            def _iadd(self, other, sign=1):
+                if not isinstance(other, TripletMatrix) or other._dims != self._dims:
+                    return super()._iadd(other, sign)
+                if other._csr is not None and other._csr.nnz:
+                    coo = other._csr.tocoo()
+                    self._pending.append((sign * coo.data, coo.row, coo.col))
+                if sign == 1:
+                    self._pending.extend(other._pending)
+                else:
+                    self._pending.extend((sign * v, r, c) for v, r, c in other._pending)
+                return self
+
+            def zeroEntries(self):
+                self._csr, self._pending = None, []
+
+        TripletMatrix.__name__ = f"Triplet{base.__name__}"
+        _TRIPLET_MATRIX_CLASSES[base] = TripletMatrix
+    return _TRIPLET_MATRIX_CLASSES[base]
+
+
+class LinearLUSolver(fp.LinearLUSolver):
+    """FiPy's LU solver; with the SciPy suite its matrices collect their entries as
+    triplets (:func:`_triplet_matrix_class`), other suites are left as they are."""
+
+    @property
+    def _matrixClass(self):
+        base = super()._matrixClass
+        from fipy.matrices.scipyMatrix import _ScipyMatrix
+        return _triplet_matrix_class(base) if issubclass(base, _ScipyMatrix) else base
+
+
 def default_solver():
     """Direct LU (FIPY_NOTES: fastest in 1D).  The tolerance is absolute and tiny:
     FiPy's default RHS-relative tolerance can skip the solve and stall sweeps."""
-    return fp.LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
+    return LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
 
 
 @dataclass

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import fipy as fp
 from fipy.terms.binaryTerm import _BinaryTerm
+from fipy.terms.cellTerm import CellTerm
 from fipy.terms.term import Term as _Term
 from fipy.tools import numerix
 
@@ -28,12 +29,87 @@ class NewtonSourceTerm(fp.ImplicitSourceTerm):
                 "b vector": zeros, "new value": zeros}
 
 
+def _unconstrained(var):
+    """True when neither the face values nor the face gradients of ``var`` are constrained."""
+    return not (np.any(np.asarray(var.faceGrad.constraintMask))
+                or np.any(np.asarray(var.arithmeticFaceValue.constraintMask)))
+
+
+class DiffusionTerm(fp.DiffusionTerm):
+    """FiPy's DiffusionTerm, without the constraint contributions of a variable that has none.
+
+    FiPy adds the matrix and right-hand side of a variable's constraints to every
+    build of the term, as operator-variable expressions (divergences of masked face
+    values) that are zero when nothing is constrained; evaluating them was a third of
+    a three-phase sweep.  For an unconstrained scalar variable they are zeros here;
+    once the variable is constrained, FiPy's own expressions are used."""
+
+    def _calcConstraints(self, var):
+        zeroed = self.__dict__.setdefault("_zeroed_constraints", set())
+        if var.rank == 0 and _unconstrained(var):
+            if var not in zeroed:
+                zero = np.zeros(var.mesh.numberOfCells)
+                self.constraintL[var], self.constraintB[var] = zero, zero
+                zeroed.add(var)
+            return
+        if var in zeroed:  # constrained since: build FiPy's expressions
+            zeroed.discard(var)
+            del self.constraintL[var], self.constraintB[var]
+        super()._calcConstraints(var)
+
+
+class CentralDifferenceConvectionTerm(fp.CentralDifferenceConvectionTerm):
+    """FiPy's CentralDifferenceConvectionTerm, without the constraint contributions of
+    a variable that has none (see :class:`DiffusionTerm`: the same zero expressions)."""
+
+    def _buildMatrix(self, var, SparseMatrix, boundaryConditions=(), dt=None,
+                     transientGeomCoeff=None, diffusionGeomCoeff=None):
+        if var.rank == 0 and _unconstrained(var):
+            from fipy.terms.faceTerm import FaceTerm
+            return FaceTerm._buildMatrix(self, var, SparseMatrix, boundaryConditions=boundaryConditions,
+                                         dt=dt, transientGeomCoeff=transientGeomCoeff,
+                                         diffusionGeomCoeff=diffusionGeomCoeff)
+        return super()._buildMatrix(var, SparseMatrix, boundaryConditions=boundaryConditions, dt=dt,
+                                    transientGeomCoeff=transientGeomCoeff,
+                                    diffusionGeomCoeff=diffusionGeomCoeff)
+
+
 class CellCoefficient(fp.CellVariable):
     """A cell coefficient whose value a model sets from numpy each sweep."""
 
 
 def face_variable(mesh, value=0.0, rank=0):
     return fp.FaceVariable(mesh=mesh, value=value, rank=rank)
+
+
+class FaceDivergence:
+    """``div_h F = (1/V_P) sum_f (F . n)_f A_f`` of a numpy face vector, on any FiPy mesh.
+
+    The sums of FiPy's ``FaceVariable.divergence``, as one sparse product: FiPy
+    evaluates each divergence variable through masked-array takes, which cost
+    more than the rest of a 1D Newton update (FIPY_NOTES: operator-variable
+    expressions are the cost of a 1D sweep).  Same numbers up to summation order."""
+
+    def __init__(self, mesh):
+        import scipy.sparse as sp
+        ids = mesh.cellFaceIDs
+        valid = ~np.ma.getmaskarray(ids)
+        cells = np.broadcast_to(np.arange(mesh.numberOfCells), valid.shape)
+        weights = np.asarray(mesh._cellToFaceOrientations) / np.asarray(mesh.cellVolumes)
+        self.matrix = sp.csr_matrix((weights[valid], (cells[valid], np.asarray(ids)[valid])),
+                                    shape=(mesh.numberOfCells, mesh.numberOfFaces))
+        self.projections = np.asarray(mesh._orientedAreaProjections)
+
+    def __call__(self, face_vector):
+        return self.matrix @ np.sum(np.asarray(face_vector) * self.projections, axis=0)
+
+
+def face_divergence(mesh):
+    """The :class:`FaceDivergence` of ``mesh`` (built once per mesh)."""
+    op = getattr(mesh, "_cavities_divergence", None)
+    if op is None:
+        op = mesh._cavities_divergence = FaceDivergence(mesh)
+    return op
 
 
 class NewtonFlux:
@@ -64,15 +140,16 @@ class NewtonFlux:
         self.velocity = {name: face_variable(mesh, rank=1) for name in self.fields}
         if self.advected is not None:
             self.velocity[self.advected].setValue(-self.advection)
-        self.newton_flux = face_variable(mesh, rank=1)
-        term = fp.DiffusionTerm(coeff=self.M[0], var=self.potentials[0])
+        self.divergence = face_divergence(mesh)
+        self.newton_source = CellCoefficient(mesh=mesh)  # div of the Newton flux, from numpy
+        term = DiffusionTerm(coeff=self.M[0], var=self.potentials[0])
         for M, mu in zip(self.M[1:], self.potentials[1:]):
-            term = term + fp.DiffusionTerm(coeff=M, var=mu)
+            term = term + DiffusionTerm(coeff=M, var=mu)
         for name, var in self.fields.items():
             if newton or name == self.advected:
-                term = term + fp.CentralDifferenceConvectionTerm(coeff=self.velocity[name], var=var)
+                term = term + CentralDifferenceConvectionTerm(coeff=self.velocity[name], var=var)
         if newton:
-            term = term - self.newton_flux.divergence
+            term = term - self.newton_source
         self.term = term
 
     def update(self):
@@ -91,7 +168,7 @@ class NewtonFlux:
         for name, var in self.velocity.items():
             var.setValue(u[name] - (self.advection if name == self.advected else 0.0))
             flux = flux + u[name] * faces[name]
-        self.newton_flux.setValue(flux)
+        self.newton_source.setValue(self.divergence(flux))
 
 
 class NewtonMobilityFlux(NewtonFlux):
@@ -139,22 +216,22 @@ class CapillaryPotential:
         self._own_source = source is None
         self.source = CellCoefficient(mesh=mesh) if source is None else source
         self.remainder = CellCoefficient(mesh=mesh)
-        self._lap = phi.faceGrad.divergence
-        self._div_phi_grad = (phi.arithmeticFaceValue * phi.faceGrad).divergence
-        self.term = -fp.DiffusionTerm(coeff=self.coeff, var=phi) - self.remainder
+        self.divergence = face_divergence(mesh)
+        self.term = -DiffusionTerm(coeff=self.coeff, var=phi) - self.remainder
         if newton:
-            self.term = self.term - fp.CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi)
+            self.term = self.term - CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi)
             if self._own_source:
                 self.term = self.term - NewtonSourceTerm(coeff=self.source, var=phi)
 
     def update(self):
         G, phi = self.Gamma, np.asarray(self.phi.value)
-        self.coeff.setValue(G * (1.0 - np.asarray(self.phi.arithmeticFaceValue)))
-        lap, div_phi_grad = np.asarray(self._lap), np.asarray(self._div_phi_grad)
+        face, grad = np.asarray(self.phi.arithmeticFaceValue), np.asarray(self.phi.faceGrad)
+        self.coeff.setValue(G * (1.0 - face))
+        lap, div_phi_grad = self.divergence(grad), self.divergence(face * grad)
         if not self.newton:  # Picard: lagged coefficient and lagged |grad phi|^2
             self.remainder.setValue(1.5 * G * (div_phi_grad - phi * lap))
             return
-        self.velocity.setValue(2.0 * G * np.asarray(self.phi.faceGrad))
+        self.velocity.setValue(2.0 * G * grad)
         if self._own_source:
             self.source.setValue(-3.0 * G * lap)
         else:  # the owner has set its own part of the coefficient this sweep
@@ -196,30 +273,26 @@ class GradientPotentials:
         self.sources = sources
         mesh = next(iter(self.unknowns.values())).mesh
         names = list(self.unknowns)
-        self._lap = {g: self.unknowns[g].faceGrad.divergence for g in names}
+        self.divergence = face_divergence(mesh)
         # div(f_f grad g) only for the pairs of the B forms (B is symmetric: one order each)
-        pairs = {key for _, B in self.forms.values() for key in B}
-        self._div = {(f, g): (self.unknowns[f].arithmeticFaceValue * self.unknowns[g].faceGrad).divergence
-                     for f, g in pairs}
+        self._pairs = sorted({key for _, B in self.forms.values() for key in B})
         self.D, self.U, self.R, self.terms, self.values = {}, {}, {}, {}, {}
-        self._flux = {name: face_variable(mesh, rank=1) for name in self.forms}
-        self._flux_div = {name: f.divergence for name, f in self._flux.items()}
         for name in self.forms:
             self.D[name] = {v: face_variable(mesh) for v in names}
             self.U[name] = {v: face_variable(mesh, rank=1) for v in names}
             self.R[name] = CellCoefficient(mesh=mesh)
             term = self.R[name]
             for v, var in self.unknowns.items():
-                term = (fp.DiffusionTerm(coeff=self.D[name][v], var=var)
-                        + fp.CentralDifferenceConvectionTerm(coeff=self.U[name][v], var=var) + term)
+                term = (DiffusionTerm(coeff=self.D[name][v], var=var)
+                        + CentralDifferenceConvectionTerm(coeff=self.U[name][v], var=var) + term)
             self.terms[name] = term
 
     def update(self):
         u = {v: np.asarray(var.value) for v, var in self.unknowns.items()}
         uf = {v: np.asarray(var.arithmeticFaceValue) for v, var in self.unknowns.items()}
         grad = {v: np.asarray(var.faceGrad) for v, var in self.unknowns.items()}
-        lap = {g: np.asarray(e) for g, e in self._lap.items()}
-        div = {k: np.asarray(e) for k, e in self._div.items()}
+        lap = {g: self.divergence(grad[g]) for g in u}
+        div = {(f, g): self.divergence(uf[f] * grad[g]) for f, g in self._pairs}
         for name, (L, B) in self.forms.items():
             D = {v: 0.0 for v in u}
             U = {v: 0.0 for v in u}
@@ -244,8 +317,7 @@ class GradientPotentials:
                 S[g] = S[g] - c * lap[f]
                 T = T + c * (div[(f, g)] - u[f] * lap[g])
             # the linear part at the current iterate: div(sum_v D_v grad v + U_v v_f) + sum_v S_v v
-            self._flux[name].setValue(sum(D[v] * grad[v] + U[v] * uf[v] for v in u))
-            lin = np.asarray(self._flux_div[name]) + sum(S[v] * u[v] for v in u)
+            lin = self.divergence(sum(D[v] * grad[v] + U[v] * uf[v] for v in u)) + sum(S[v] * u[v] for v in u)
             self.R[name].setValue(T - lin)
             self.values[name] = T
             for v in u:
@@ -288,6 +360,36 @@ class _SparseBinaryTerm(_BinaryTerm):
         return (var, matrix, RHSvector)
 
 
+class _NumpyCellTerm:
+    """Mixin for FiPy's cell terms (transient, sources): the build of a scalar
+    variable's diagonal and right-hand side from the numpy values of the
+    coefficient vectors.
+
+    FiPy's non-inline build combines them as operator variables (a product, an
+    index, a sum, each a new variable and class), about 2 ms per term and sweep,
+    most of the rest of a 1D sweep.  The arithmetic here is FiPy's, on arrays:
+    b += old coeff_old / dt + coeff_b, diagonal coeff_new / dt + coeff_diag."""
+
+    def _buildMatrixNoInline_(self, L, oldArray, b, dt, coeffVectors):
+        if oldArray.rank != 0:
+            return super()._buildMatrixNoInline_(L, oldArray, b, dt, coeffVectors)
+        n = oldArray.shape[-1]
+        c = {key: np.broadcast_to(np.asarray(value, dtype=float), (n,)) for key, value in coeffVectors.items()}
+        b += np.asarray(oldArray.value) * c["old value"] / dt
+        b += c["b vector"]
+        ids = np.arange(n)
+        L.addAt(c["new value"] / dt + c["diagonal"], ids, ids)
+
+
+_NUMPY_CELL_TERM_CLASSES = {}
+
+
+def _numpy_cell_term_class(cls):
+    if cls not in _NUMPY_CELL_TERM_CLASSES:
+        _NUMPY_CELL_TERM_CLASSES[cls] = type(cls.__name__, (_NumpyCellTerm, cls), {})
+    return _NUMPY_CELL_TERM_CLASSES[cls]
+
+
 def couple(*equations, variables, sparse=True):
     """``eq_1 & eq_2 & ...`` solved for ``variables`` (in the same order: variable i
     is the diagonal block of equation i).
@@ -299,7 +401,8 @@ def couple(*equations, variables, sparse=True):
     reproducible.  Fixing the order makes them bit-for-bit reproducible.
 
     With ``sparse`` every sum inside is assembled as a :class:`_SparseBinaryTerm` (same
-    matrices, fewer zero blocks)."""
+    matrices, fewer zero blocks) and every cell term builds from numpy values
+    (:class:`_NumpyCellTerm`, same numbers)."""
     if len(variables) != len(equations):
         raise ValueError("one variable per equation")
     coupled = equations[0]
@@ -315,6 +418,8 @@ def couple(*equations, variables, sparse=True):
             seen.add(id(node))
             if type(node) is _BinaryTerm:
                 node.__class__ = _SparseBinaryTerm
+            elif isinstance(node, CellTerm) and not isinstance(node, _NumpyCellTerm):
+                node.__class__ = _numpy_cell_term_class(type(node))
             stack.extend(getattr(node, "_uncoupledTerms", ()))
             stack.extend(t for t in (getattr(node, "term", None), getattr(node, "other", None))
                          if isinstance(t, _Term))

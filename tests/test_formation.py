@@ -127,9 +127,10 @@ def _notes():  # numbers for the notes: python -c "import tests.test_formation a
         print(n, _mode_growth(p, n, 64, 0.05 / abs(s_grid), 20))
 
 
-@pytest.mark.parametrize("scene", ["formation", "liquid-solid", "gas-liquid", "rigid-imbibition"])
+@pytest.mark.parametrize("scene", ["formation", "liquid-solid", "gas-liquid", "rigid-imbibition", "collapse"])
 def test_sparse_assembly_gives_identical_sweeps(scene):
-    """terms.couple(sparse=True) skips only zero blocks: the sweeps are bit-for-bit FiPy's."""
+    """terms.couple(sparse=True) skips only zero blocks and builds the cell terms from numpy
+    values: the sweeps are FiPy's own to round-off (the cell terms' sums run in another order)."""
     from cavities.stepper import default_solver
     states = []
     for sparse in (False, True):
@@ -140,7 +141,7 @@ def test_sparse_assembly_gives_identical_sweeps(scene):
             model.sweep(1e-7, default_solver())
         states.append(model.get_state())
     for k in states[0]:
-        np.testing.assert_array_equal(states[0][k], states[1][k])
+        np.testing.assert_allclose(states[1][k], states[0][k], rtol=1e-12, atol=1e-13)
 
 
 def test_runs_are_reproducible_across_processes():

@@ -1,0 +1,81 @@
+"""The cheaper FiPy assembly (cavities.terms, cavities.stepper.LinearLUSolver) against
+FiPy's own: the same matrices and solutions, on 1D and 2D meshes, with and without
+constraints."""
+import numpy as np
+import pytest
+
+from cavities.cli import _import_fipy_cleanly
+
+_import_fipy_cleanly()
+import fipy as fp  # noqa: E402
+
+from cavities import scenes  # noqa: E402
+from cavities.stepper import LinearLUSolver, default_solver  # noqa: E402
+from cavities.terms import CentralDifferenceConvectionTerm, DiffusionTerm, FaceDivergence  # noqa: E402
+
+
+def _stock_solver():
+    return fp.LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
+
+
+@pytest.mark.parametrize("mesh", [fp.Grid1D(nx=7, dx=0.3), fp.PeriodicGrid1D(nx=6, dx=0.5),
+                                  fp.Grid2D(nx=4, ny=3, dx=0.5, dy=0.25), fp.PeriodicGrid2D(nx=3, ny=5)],
+                         ids=["Grid1D", "PeriodicGrid1D", "Grid2D", "PeriodicGrid2D"])
+def test_face_divergence_is_fipys(mesh):
+    rng = np.random.default_rng(1)
+    var = fp.CellVariable(mesh=mesh, value=rng.random(mesh.numberOfCells))
+    flux = var.arithmeticFaceValue * var.faceGrad
+    np.testing.assert_allclose(FaceDivergence(mesh)(np.asarray(flux)), np.asarray(flux.divergence),
+                               rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("scene", ["liquid-solid", "formation"])
+def test_triplet_matrix_assembles_fipys_matrix(scene):
+    """The coupled matrix and right-hand side of one sweep equal those FiPy's own SciPy
+    matrix assembles, to round-off (the same entries summed in another order)."""
+    out = []
+    for solver in (_stock_solver(), default_solver()):
+        sc, p, o, cells, _, _ = scenes.setup(scene, cells=30)
+        model = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=False))
+        model.update_old()
+        model.equation.cacheMatrix()
+        model.equation.cacheRHSvector()
+        model.sweep(1e-6, solver)
+        out.append((model.equation.matrix.matrix.toarray(), np.asarray(model.equation.RHSvector)))
+    assert default_solver()._matrixClass.__name__.startswith("Triplet")  # not stock against stock
+    scale = np.abs(out[0][0]).max()
+    np.testing.assert_allclose(out[1][0], out[0][0], rtol=0, atol=1e-14 * scale)
+    np.testing.assert_allclose(out[1][1], out[0][1], rtol=1e-12, atol=1e-12 * np.abs(out[0][1]).max())
+
+
+def _steady_profile(mesh, term_class, constrain_first):
+    """Steady div(grad u) [+ convection] = 0 with u = 0, 1 at the ends of a 1D mesh."""
+    u = fp.CellVariable(mesh=mesh, value=0.5)
+    if term_class is DiffusionTerm or term_class is fp.DiffusionTerm:
+        eq = term_class(coeff=1.0, var=u)
+    else:
+        diffusion = DiffusionTerm if term_class is CentralDifferenceConvectionTerm else fp.DiffusionTerm
+        eq = diffusion(coeff=1.0, var=u) - term_class(coeff=(0.5,), var=u)
+    if not constrain_first:  # build once unconstrained, then constrain: the term must notice
+        eq.solve(var=u, solver=fp.DummySolver())  # builds the matrix, solves nothing
+    u.constrain(0.0, mesh.facesLeft)
+    u.constrain(1.0, mesh.facesRight)
+    for _ in range(2):
+        eq.solve(var=u, solver=LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3))
+    return np.asarray(u.value)
+
+
+@pytest.mark.parametrize("constrain_first", [True, False], ids=["constrained", "constrained-later"])
+def test_constrained_variables_keep_fipys_constraint_terms(constrain_first):
+    """The terms skip only the zero contributions of unconstrained variables: with value
+    constraints (set before the first build, or after it), diffusion gives the linear
+    profile and convection-diffusion the exact one to O(dx^2), and FiPy's own answer."""
+    mesh = fp.Grid1D(nx=20, dx=0.05)
+    x = np.asarray(mesh.cellCenters[0])
+    np.testing.assert_allclose(_steady_profile(mesh, DiffusionTerm, constrain_first), x, atol=1e-12)
+    ours = _steady_profile(mesh, CentralDifferenceConvectionTerm, constrain_first)
+    if constrain_first:  # (FiPy 4.0.3's own term, built before the constraint existed, gave zeros)
+        fipys = _steady_profile(mesh, fp.CentralDifferenceConvectionTerm, constrain_first)
+        np.testing.assert_allclose(ours, fipys, atol=1e-12)
+    exact = (np.exp(0.5 * x) - 1) / (np.exp(0.5) - 1)  # u'' - 0.5 u' = 0
+    assert np.abs(ours - exact).max() < 1e-3
