@@ -30,12 +30,16 @@ def _check(summary, ref):
         assert all(np.diff(summary["rms"]) > 0)  # RMS falls as Gamma2 falls
     if "front" in ref:
         np.testing.assert_allclose(summary["front"], ref["front"], atol=1e-3)
-    if "snapshots" in ref:  # Fig 3.1: same states, counts and (to 1e-2) sizes and packing fraction
+    if "snapshots" in ref:  # Fig 3.1: same states; count, mean size and packing fraction close
+        # The default noise (max 5e-14) is of the order of the assembly's round-off, which
+        # seeds the instability as much as the noise does: summing the same matrix entries
+        # in another order (2026-12-16) turned 10 cavities of mean width 0.0247 into 9 of
+        # 0.0275 at t = 0.006, packing 0.6911 -> 0.6907.  Hence +-1 cavity, 15 %, 2e-3.
         for got, want in zip(summary["snapshots"], ref["snapshots"]):
-            assert got["state"] == want["state"] and got["count"] == want["count"]
-            np.testing.assert_allclose(sorted(got["sizes"]), sorted(want["sizes"]), atol=1e-2)
+            assert got["state"] == want["state"] and abs(got["count"] - want["count"]) <= 1
             if want["state"] == "cavities":
-                assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=1e-2)
+                assert np.mean(got["sizes"]) == pytest.approx(np.mean(want["sizes"]), rel=0.15)
+                assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=2e-3)
 
 
 @pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])
