@@ -156,8 +156,7 @@ def _stiffness(q):
     return 2.0 / (q["D"] * (1.0 - q["Delta_g_start"]))
 
 
-@pytest.mark.slow  # minutes of collapse runs
-def test_fig4_2_quick(tmp_path):
+def test_fig4_2_quick(tmp_path):  # one quick collapse run, about 1 min (the others: slow)
     s = _quick("fig4_2", tmp_path)
     panels = s["panels"]
     assert s["status"] == "complete" and len(panels) == 5
@@ -236,9 +235,10 @@ def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypa
 
 # -- fast: the published runs, re-diagnosed ---------------------------------------------
 # Each collapse run costs >= 1300 sweeps at any resolution (docs/collapse.md, "Quick
-# versions"), so the default suite does not rerun them: it re-plots each figure from the
+# versions"), about 1 min each since the cheaper assembly, so the default suite reruns only
+# the quick Fig 4.2 run (above). For the other figures it re-plots each figure from the
 # committed runs (figures/data/<id>/) and checks the thesis's statements on what the
-# diagnostics find, then the slow tests above and below rerun the cases.
+# diagnostics find; the slow tests above and below rerun their cases.
 
 
 def _replot_published(fig_id, tmp_path):
