@@ -130,19 +130,18 @@ def _triplet_matrix_class(base):
                 return self._dims
 
             def addAt(self, vector, id1, id2):
-                self._pending.append((np.asarray(vector, dtype=float).ravel(),
-                                      np.asarray(id1).ravel(), np.asarray(id2).ravel()))
+                vector, id1, id2 = (np.asarray(a).ravel() for a in (vector, id1, id2))
+                assert len(id1) == len(id2) == len(vector)
+                self._pending.append((vector.astype(float, copy=False), id1, id2))
 
             def _iadd(self, other, sign=1):
                 if not isinstance(other, TripletMatrix) or other._dims != self._dims:
                     return super()._iadd(other, sign)
-                if other._csr is not None and other._csr.nnz:
-                    coo = other._csr.tocoo()
+                csr, pending = other._csr, list(other._pending)  # a snapshot: other may be self
+                if csr is not None and csr.nnz:
+                    coo = csr.tocoo()
                     self._pending.append((sign * coo.data, coo.row, coo.col))
-                if sign == 1:
-                    self._pending.extend(other._pending)
-                else:
-                    self._pending.extend((sign * v, r, c) for v, r, c in other._pending)
+                self._pending.extend(pending if sign == 1 else [(sign * v, r, c) for v, r, c in pending])
                 return self
 
             def zeroEntries(self):

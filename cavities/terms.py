@@ -30,9 +30,10 @@ class NewtonSourceTerm(fp.ImplicitSourceTerm):
 
 
 def _unconstrained(var):
-    """True when neither the face values nor the face gradients of ``var`` are constrained."""
-    return not (np.any(np.asarray(var.faceGrad.constraintMask))
-                or np.any(np.asarray(var.arithmeticFaceValue.constraintMask)))
+    """True when neither the face values nor the face gradients of ``var`` have constraints
+    (the lists FiPy's constraint masks are made from; reading a mask itself re-registers
+    every face constraint with it, which would grow with each build)."""
+    return not (var.arithmeticFaceValue.constraints or var.faceGrad.constraints)
 
 
 class DiffusionTerm(fp.DiffusionTerm):

@@ -79,3 +79,23 @@ def test_constrained_variables_keep_fipys_constraint_terms(constrain_first):
         np.testing.assert_allclose(ours, fipys, atol=1e-12)
     exact = (np.exp(0.5 * x) - 1) / (np.exp(0.5) - 1)  # u'' - 0.5 u' = 0
     assert np.abs(ours - exact).max() < 1e-3
+
+
+def test_triplet_matrix_arithmetic_is_fipys():
+    """addAt, +=, -= (also of a matrix with itself, partly assembled) and putDiagonal give
+    FiPy's own matrix."""
+    mesh = fp.Grid1D(nx=4)
+    results = []
+    for cls in (_stock_solver()._matrixClass, default_solver()._matrixClass):
+        a, b = cls(mesh=mesh), cls(mesh=mesh)
+        a.addAt([1.0, 2.0], [0, 1], [0, 2])
+        a.matrix  # noqa: B018 -- assemble part of it, then add more
+        a.addAt([3.0], [1], [1])
+        b.addAt([5.0, 7.0], [3, 0], [3, 0])
+        a += b
+        a += a
+        a -= b
+        a.putDiagonal([1.0, 2.0, 3.0, 4.0])
+        a.addAt([0.5], [2], [3])
+        results.append(a.matrix.toarray())
+    np.testing.assert_array_equal(results[1], results[0])
