@@ -27,7 +27,6 @@ def main():
     _import_fipy_cleanly()
     from cavities import scenes
     from cavities.stepper import default_solver
-    import fipy as fp
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
     print("|---|---|" + "---|" * len(args.cells.split(",")))
@@ -36,8 +35,7 @@ def main():
         for n in (int(c) for c in args.cells.split(",")):
             sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
             m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
-            solver = default_solver() if sparse else fp.LinearLUSolver(
-                tolerance=1e-12, criterion="unscaled", iterations=3)
+            solver = default_solver(stock=not sparse)
             m.update_old()
             m.sweep(1e-7, solver)
             t0 = time.perf_counter()

@@ -26,7 +26,9 @@ from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
+import scipy.sparse as sp
 import fipy as fp
+from fipy.matrices.scipyMatrix import _ScipyMatrix
 
 from .models import InadmissibleState
 from .parameters import POSITIVE, Range, check
@@ -102,8 +104,6 @@ def _triplet_matrix_class(base):
     the same entries (sums of the same numbers, in another order).
     """
     if base not in _TRIPLET_MATRIX_CLASSES:
-        import scipy.sparse as sp
-
         class TripletMatrix(base):
             # _csr: the assembled part (None: empty); _pending: (values, rows, cols) to add
             @property
@@ -159,14 +159,16 @@ class LinearLUSolver(fp.LinearLUSolver):
     @property
     def _matrixClass(self):
         base = super()._matrixClass
-        from fipy.matrices.scipyMatrix import _ScipyMatrix
         return _triplet_matrix_class(base) if issubclass(base, _ScipyMatrix) else base
 
 
-def default_solver():
+def default_solver(stock=False):
     """Direct LU (FIPY_NOTES: fastest in 1D).  The tolerance is absolute and tiny:
-    FiPy's default RHS-relative tolerance can skip the solve and stall sweeps."""
-    return LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
+    FiPy's default RHS-relative tolerance can skip the solve and stall sweeps.
+    ``stock``: FiPy's own LinearLUSolver and matrix class, with the same settings
+    (for comparisons)."""
+    return (fp.LinearLUSolver if stock else LinearLUSolver)(tolerance=1e-12, criterion="unscaled",
+                                                            iterations=3)
 
 
 @dataclass

@@ -16,6 +16,7 @@ import numpy as np
 import fipy as fp
 from fipy.terms.binaryTerm import _BinaryTerm
 from fipy.terms.cellTerm import CellTerm
+from fipy.terms.faceTerm import FaceTerm
 from fipy.terms.term import Term as _Term
 from fipy.tools import numerix
 
@@ -46,15 +47,12 @@ class DiffusionTerm(fp.DiffusionTerm):
     once the variable is constrained, FiPy's own expressions are used."""
 
     def _calcConstraints(self, var):
-        zeroed = self.__dict__.setdefault("_zeroed_constraints", set())
+        zeroed = isinstance(self.constraintL.get(var), np.ndarray)  # ours; FiPy's are Variables
         if var.rank == 0 and _unconstrained(var):
-            if var not in zeroed:
-                zero = np.zeros(var.mesh.numberOfCells)
-                self.constraintL[var], self.constraintB[var] = zero, zero
-                zeroed.add(var)
+            if not zeroed:
+                self.constraintL[var] = self.constraintB[var] = np.zeros(var.mesh.numberOfCells)
             return
-        if var in zeroed:  # constrained since: build FiPy's expressions
-            zeroed.discard(var)
+        if zeroed:  # constrained since: build FiPy's expressions
             del self.constraintL[var], self.constraintB[var]
         super()._calcConstraints(var)
 
@@ -66,7 +64,6 @@ class CentralDifferenceConvectionTerm(fp.CentralDifferenceConvectionTerm):
     def _buildMatrix(self, var, SparseMatrix, boundaryConditions=(), dt=None,
                      transientGeomCoeff=None, diffusionGeomCoeff=None):
         if var.rank == 0 and _unconstrained(var):
-            from fipy.terms.faceTerm import FaceTerm
             return FaceTerm._buildMatrix(self, var, SparseMatrix, boundaryConditions=boundaryConditions,
                                          dt=dt, transientGeomCoeff=transientGeomCoeff,
                                          diffusionGeomCoeff=diffusionGeomCoeff)

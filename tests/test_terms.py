@@ -10,12 +10,8 @@ _import_fipy_cleanly()
 import fipy as fp  # noqa: E402
 
 from cavities import scenes  # noqa: E402
-from cavities.stepper import LinearLUSolver, default_solver  # noqa: E402
+from cavities.stepper import default_solver  # noqa: E402
 from cavities.terms import CentralDifferenceConvectionTerm, DiffusionTerm, FaceDivergence  # noqa: E402
-
-
-def _stock_solver():
-    return fp.LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3)
 
 
 @pytest.mark.parametrize("mesh", [fp.Grid1D(nx=7, dx=0.3), fp.PeriodicGrid1D(nx=6, dx=0.5),
@@ -34,7 +30,7 @@ def test_triplet_matrix_assembles_fipys_matrix(scene):
     """The coupled matrix and right-hand side of one sweep equal those FiPy's own SciPy
     matrix assembles, to round-off (the same entries summed in another order)."""
     out = []
-    for solver in (_stock_solver(), default_solver()):
+    for solver in (default_solver(stock=True), default_solver()):
         sc, p, o, cells, _, _ = scenes.setup(scene, cells=30)
         model = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=False))
         model.update_old()
@@ -61,7 +57,7 @@ def _steady_profile(mesh, term_class, constrain_first):
     u.constrain(0.0, mesh.facesLeft)
     u.constrain(1.0, mesh.facesRight)
     for _ in range(2):
-        eq.solve(var=u, solver=LinearLUSolver(tolerance=1e-12, criterion="unscaled", iterations=3))
+        eq.solve(var=u, solver=default_solver())
     return np.asarray(u.value)
 
 
@@ -86,7 +82,7 @@ def test_triplet_matrix_arithmetic_is_fipys():
     FiPy's own matrix."""
     mesh = fp.Grid1D(nx=4)
     results = []
-    for cls in (_stock_solver()._matrixClass, default_solver()._matrixClass):
+    for cls in (default_solver(stock=True)._matrixClass, default_solver()._matrixClass):
         a, b = cls(mesh=mesh), cls(mesh=mesh)
         a.addAt([1.0, 2.0], [0, 1], [0, 2])
         a.matrix  # noqa: B018 -- assemble part of it, then add more
