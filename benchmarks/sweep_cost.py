@@ -10,6 +10,7 @@ shortcut of :class:`cavities.terms.DiffusionTerm` stays on in both rows.)
 """
 import argparse
 import os
+import statistics
 import sys
 import time
 
@@ -38,10 +39,12 @@ def main():
             solver = default_solver(stock=not sparse)
             m.update_old()
             m.sweep(1e-7, solver)
-            t0 = time.perf_counter()
+            times = []
             for _ in range(args.repeat):
+                t0 = time.perf_counter()
                 m.sweep(1e-7, solver)
-            row.append(f"{1e3 * (time.perf_counter() - t0) / args.repeat:.1f}")
+                times.append(time.perf_counter() - t0)
+            row.append(f"{1e3 * statistics.median(times):.1f}")  # the median: robust to a busy machine
         label = name if sparse else f"{name} (stock assembly)"
         print(f"| {label} | {', '.join(m.variables)} | " + " | ".join(row) + " |", flush=True)
 

@@ -19,6 +19,58 @@ from fipy.terms.cellTerm import CellTerm
 from fipy.terms.faceTerm import FaceTerm
 from fipy.terms.term import Term as _Term
 from fipy.tools import numerix
+from fipy.variables.meshVariable import MeshVariable as _MeshVariable
+
+
+_NDARRAY, _MASKED_ARRAY = type(numerix.array(1)), type(numerix.MA.array(1))
+
+
+def _make_value(self, value, unit=None, array=None):
+    """FiPy 4.0's ``Variable._makeValue``, with the types it compares against made once.
+
+    FiPy builds ``numerix.MA.array(1)`` (a masked array, about 5 us) on every call, just
+    to take its type, and it is called each time any variable is set or an operator
+    variable is re-evaluated: about 400 times per three-phase sweep, a tenth of it
+    (benchmarks/sweep_cost.py).  Everything else is FiPy's code, line for line."""
+    from fipy.tools import inline
+    from fipy.tools.dimensions import physicalField
+    from fipy.variables.variable import Variable
+    if inline.doInline and hasattr(value, 'iscontiguous') and not value.iscontiguous():
+        value = value.copy()
+    if isinstance(value, Variable):
+        value = value.value
+    PF = physicalField.PhysicalField
+    if not isinstance(value, PF):
+        if getattr(self, '_value', None) is not None:
+            v = self._value
+            if isinstance(v, PF):
+                v = self._value.value
+            if type(value) in (int, float):
+                if isinstance(v, _NDARRAY):
+                    if len(v.shape) > 0:
+                        value = numerix.resize(value, v.shape).astype(v.dtype)
+        if (unit is not None or isinstance(value, (str, tuple, list))):
+            value = PF(value=value, unit=unit, array=array)
+        elif array is not None:
+            array[:] = value
+            value = array
+        elif type(value) not in (type(None), _NDARRAY, _MASKED_ARRAY):
+            value = numerix.array(value)
+    if isinstance(value, PF) and value.unit.isDimensionless():
+        value = value.numericValue
+    return value
+
+
+def _install_make_value():
+    """Use :func:`_make_value` for FiPy 4.0.x, whose ``_makeValue`` it copies (other
+    versions keep their own)."""
+    from fipy.variables.variable import Variable
+    if fp.__version__.startswith("4.0.") and Variable._makeValue.__name__ == "_makeValue":
+        Variable._fipy_make_value = Variable._makeValue
+        Variable._makeValue = _make_value
+
+
+_install_make_value()
 
 
 class NewtonSourceTerm(fp.ImplicitSourceTerm):
@@ -37,14 +89,54 @@ def _unconstrained(var):
     return not (var.arithmeticFaceValue.constraints or var.faceGrad.constraints)
 
 
-class DiffusionTerm(fp.DiffusionTerm):
-    """FiPy's DiffusionTerm, without the constraint contributions of a variable that has none.
+class _FaceGeometry:
+    """The interior-face arrays FiPy's face terms index on every build, taken once per mesh
+    (a mesh's geometry does not change; FiPy recomputes them as masked arrays each time)."""
 
-    FiPy adds the matrix and right-hand side of a variable's constraints to every
-    build of the term, as operator-variable expressions (divergences of masked face
-    values) that are zero when nothing is constrained; evaluating them was a third of
-    a three-phase sweep.  For an unconstrained scalar variable they are zeros here;
-    once the variable is constrained, FiPy's own expressions are used."""
+    def __init__(self, mesh):
+        interior = np.nonzero(np.asarray(mesh.interiorFaces))[0]
+        id1, id2 = (np.asarray(ids)[interior] for ids in mesh._adjacentCellIDs)
+        self.id1, self.id2 = id1, id2
+        self.interior = interior
+        self.areas = np.asarray(mesh._faceAreas)[interior]
+        self.distances = np.asarray(mesh._cellDistances)[interior]
+        self.projections = np.asarray(mesh._orientedAreaProjections)[:, interior]
+        self.cells = np.arange(mesh.numberOfCells)
+        self.zero_cells = np.zeros(mesh.numberOfCells)
+        self.nonzeros_per_row = np.asarray(mesh._neighborsPerCell)[..., mesh._localNonOverlappingCellIDs] + 1
+
+
+def _face_geometry(mesh):
+    geometry = mesh.__dict__.get("_cavities_face_geometry")
+    if geometry is None:
+        geometry = mesh._cavities_face_geometry = _FaceGeometry(mesh)
+    return geometry
+
+
+def _face_values(coeff, mesh, rank):
+    """The numpy values of a face coefficient of the given rank, or None when it is not a
+    plain face field (or a scalar, for rank 0) that the numpy builds below can take."""
+    if isinstance(coeff, fp.FaceVariable):
+        return np.asarray(coeff.value) if coeff.rank == rank and coeff.mesh is mesh else None
+    if rank == 0 and isinstance(coeff, fp.Variable) and not isinstance(coeff, _MeshVariable) and coeff.shape == ():
+        return np.asarray(coeff.value)
+    return None
+
+
+class DiffusionTerm(fp.DiffusionTerm):
+    """FiPy's DiffusionTerm, built from numpy arrays for an unconstrained scalar variable.
+
+    For a second-order term with an isotropic coefficient, an unconstrained scalar
+    variable and no old-style boundary conditions, the matrix is FiPy's own (the
+    orthogonal two-point flux of ``_isotropicOrthogonalCoeff`` and
+    ``_getCoefficientMatrix``): -coeff A_f / d_f on the diagonals of the two cells of
+    each interior face, +coeff A_f / d_f off them, the same products in the same order
+    (tested: identical matrices).  FiPy evaluates it through operator variables and
+    masked index arrays, and adds constraint expressions (divergences of masked face
+    values) that are zero when nothing is constrained; together about half of a
+    three-phase sweep.  Every other case, including a variable constrained after the
+    first build, is FiPy's own build (without the zero constraint expressions of an
+    unconstrained scalar variable)."""
 
     def _calcConstraints(self, var):
         zeroed = isinstance(self.constraintL.get(var), np.ndarray)  # ours; FiPy's are Variables
@@ -56,20 +148,62 @@ class DiffusionTerm(fp.DiffusionTerm):
             del self.constraintL[var], self.constraintB[var]
         super()._calcConstraints(var)
 
+    def _buildMatrix(self, var, SparseMatrix, boundaryConditions=(), dt=None,
+                     transientGeomCoeff=None, diffusionGeomCoeff=None):
+        coeff = None
+        if self.order == 2 and var.rank == 0 and not boundaryConditions and _unconstrained(var):
+            coeff = _face_values(self.nthCoeff, var.mesh, rank=0)
+        if coeff is None:
+            return super()._buildMatrix(var, SparseMatrix, boundaryConditions=boundaryConditions, dt=dt,
+                                        transientGeomCoeff=transientGeomCoeff,
+                                        diffusionGeomCoeff=diffusionGeomCoeff)
+        mesh = var.mesh
+        g = _face_geometry(mesh)
+        if coeff.ndim:
+            coeff = coeff[g.interior]
+        c = -(coeff * g.areas / g.distances)  # FiPy's 'cell 1 diag'
+        L = self._getMatrix(SparseMatrix=SparseMatrix, mesh=mesh, nonZerosPerRow=g.nonzeros_per_row)
+        L.addAt(c, g.id1, g.id1)
+        L.addAt(-c, g.id1, g.id2)
+        L.addAt(-c, g.id2, g.id1)
+        L.addAt(c, g.id2, g.id2)
+        # FiPy adds the (zero) constraint diagonal.  Kept: without these triplets the
+        # duplicates of the coupled matrix are summed in another order, and runs then
+        # differ from FiPy's build in the last bits (measured: 1e-10 after 800 steps)
+        L.addAt(g.zero_cells, g.cells, g.cells)
+        return (var, L, np.zeros(mesh.numberOfCells))
+
 
 class CentralDifferenceConvectionTerm(fp.CentralDifferenceConvectionTerm):
-    """FiPy's CentralDifferenceConvectionTerm, without the constraint contributions of
-    a variable that has none (see :class:`DiffusionTerm`: the same zero expressions)."""
+    """FiPy's CentralDifferenceConvectionTerm, built from numpy arrays for an unconstrained
+    scalar variable (see :class:`DiffusionTerm`).
+
+    The matrix is FiPy's central-difference stencil (weight 1/2 on either cell) for the
+    face flux (u . n) A_f of a rank-1 face-field velocity, with the same products in the
+    same order; other cases are FiPy's own build."""
 
     def _buildMatrix(self, var, SparseMatrix, boundaryConditions=(), dt=None,
                      transientGeomCoeff=None, diffusionGeomCoeff=None):
-        if var.rank == 0 and _unconstrained(var):
-            return FaceTerm._buildMatrix(self, var, SparseMatrix, boundaryConditions=boundaryConditions,
-                                         dt=dt, transientGeomCoeff=transientGeomCoeff,
-                                         diffusionGeomCoeff=diffusionGeomCoeff)
-        return super()._buildMatrix(var, SparseMatrix, boundaryConditions=boundaryConditions, dt=dt,
-                                    transientGeomCoeff=transientGeomCoeff,
-                                    diffusionGeomCoeff=diffusionGeomCoeff)
+        u = None
+        if var.rank == 0 and not boundaryConditions and _unconstrained(var):
+            u = _face_values(self.coeff, var.mesh, rank=1)
+        if u is None:
+            if var.rank == 0 and _unconstrained(var):  # no constraint expressions (all zero)
+                return FaceTerm._buildMatrix(self, var, SparseMatrix, boundaryConditions=boundaryConditions,
+                                             dt=dt, transientGeomCoeff=transientGeomCoeff,
+                                             diffusionGeomCoeff=diffusionGeomCoeff)
+            return super()._buildMatrix(var, SparseMatrix, boundaryConditions=boundaryConditions, dt=dt,
+                                        transientGeomCoeff=transientGeomCoeff,
+                                        diffusionGeomCoeff=diffusionGeomCoeff)
+        mesh = var.mesh
+        g = _face_geometry(mesh)
+        flux = (u[:, g.interior] * g.projections).sum(0)  # FiPy's geometric coefficient
+        L = self._getMatrix(SparseMatrix=SparseMatrix, mesh=mesh, nonZerosPerRow=g.nonzeros_per_row)
+        L.addAt(flux * 0.5, g.id1, g.id1)
+        L.addAt(flux * 0.5, g.id1, g.id2)
+        L.addAt(flux * -0.5, g.id2, g.id1)
+        L.addAt(flux * -0.5, g.id2, g.id2)
+        return (var, L, np.zeros(mesh.numberOfCells))
 
 
 class CellCoefficient(fp.CellVariable):

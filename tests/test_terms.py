@@ -1,6 +1,10 @@
 """The cheaper FiPy assembly (cavities.terms, cavities.stepper.LinearLUSolver) against
 FiPy's own: the same matrices and solutions, on 1D and 2D meshes, with and without
 constraints."""
+import contextlib
+import itertools
+from unittest import mock
+
 import numpy as np
 import pytest
 
@@ -8,6 +12,7 @@ from cavities.cli import _import_fipy_cleanly
 
 _import_fipy_cleanly()
 import fipy as fp  # noqa: E402
+from fipy.terms.faceTerm import FaceTerm  # noqa: E402
 
 from cavities import scenes  # noqa: E402
 from cavities.stepper import default_solver  # noqa: E402
@@ -95,3 +100,67 @@ def test_triplet_matrix_arithmetic_is_fipys():
         a.addAt([0.5], [2], [3])
         results.append(a.matrix.toarray())
     np.testing.assert_array_equal(results[1], results[0])
+
+
+_MESHES = [fp.Grid1D(nx=7, dx=0.3), fp.Grid1D(dx=[0.1, 0.3, 0.2, 0.25, 0.15]), fp.PeriodicGrid1D(nx=6, dx=0.5),
+           fp.Grid2D(nx=4, ny=3, dx=0.5, dy=0.25), fp.PeriodicGrid2D(nx=3, ny=5)]
+_MESH_IDS = ["Grid1D", "nonuniform-Grid1D", "PeriodicGrid1D", "Grid2D", "PeriodicGrid2D"]
+
+
+@pytest.mark.parametrize("mesh", _MESHES, ids=_MESH_IDS)
+@pytest.mark.parametrize("kind", ["face-coefficient", "scalar-coefficient", "cell-coefficient"])
+def test_numpy_face_term_builds_are_fipys(mesh, kind):
+    """The numpy builds of DiffusionTerm and CentralDifferenceConvectionTerm give FiPy's
+    own matrix and right-hand side, bit for bit, as the coefficients change between builds."""
+    rng = np.random.default_rng(3)
+    var = fp.CellVariable(mesh=mesh, value=rng.random(mesh.numberOfCells))
+    D = {"face-coefficient": fp.FaceVariable(mesh=mesh, value=rng.random(mesh.numberOfFaces)),
+         "scalar-coefficient": fp.Variable(value=0.7),
+         "cell-coefficient": fp.CellVariable(mesh=mesh, value=rng.random(mesh.numberOfCells))}[kind]
+    u = fp.FaceVariable(mesh=mesh, rank=1, value=rng.standard_normal((mesh.dim, mesh.numberOfFaces)))
+    built, D0, u0 = {}, np.array(D.value), np.array(u.value)
+    for (ours, cls) in itertools.product((False, True), (default_solver(stock=True)._matrixClass,
+                                                          default_solver()._matrixClass)):
+        D.setValue(D0)
+        u.setValue(u0)
+        diffusion = DiffusionTerm if ours else fp.DiffusionTerm
+        convection = CentralDifferenceConvectionTerm if ours else fp.CentralDifferenceConvectionTerm
+        terms = (diffusion(coeff=D, var=var), convection(coeff=u, var=var))
+        for rebuild in range(2):
+            if rebuild:  # a changed coefficient must reach the next build
+                D.setValue(np.asarray(D.value) * 1.5 + 0.1)
+                u.setValue(-np.asarray(u.value))
+            for i, term in enumerate(terms):
+                with contextlib.ExitStack() as fipy_builds_fail:  # ours must not fall back on FiPy's
+                    if ours:
+                        for base in (fp.DiffusionTerm, FaceTerm):
+                            fipy_builds_fail.enter_context(
+                                mock.patch.object(base, "_buildMatrix", side_effect=AssertionError("FiPy's build")))
+                    _, L, b = term._buildMatrix(var, cls)
+                built.setdefault((i, rebuild, cls), []).append((L.matrix.toarray(), np.asarray(b), L.matrix.nnz))
+    assert isinstance(DiffusionTerm(coeff=D, var=var).nthCoeff, fp.FaceVariable) or kind == "scalar-coefficient"
+    for (fipys, ours) in built.values():
+        np.testing.assert_array_equal(ours[0], fipys[0])
+        np.testing.assert_array_equal(ours[1], fipys[1])
+        assert ours[2] == fipys[2]
+        assert np.abs(fipys[0]).max() > 0
+
+
+@pytest.mark.parametrize("scene", ["liquid-solid", "formation", "collapse"])
+def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
+    """With the numpy face-term builds the coupled sweeps are bit for bit those of FiPy's
+    own face-term builds, so runs (and round-off-seeded patterns) are unchanged."""
+    from cavities import terms
+    states = []
+    for numpy_builds in (False, True):
+        with contextlib.ExitStack() as stack:
+            if not numpy_builds:
+                stack.enter_context(mock.patch.object(terms, "_face_values", return_value=None))
+            sc, p, o, cells, _, _ = scenes.setup(scene, cells=40)
+            model = sc.build(sc, sc.domain(cells, o), p, o)
+            model.update_old()
+            for _ in range(3):
+                model.sweep(1e-6, default_solver())
+            states.append(model.get_state())
+    for k in states[0]:
+        np.testing.assert_array_equal(states[1][k], states[0][k])
