@@ -18,8 +18,11 @@ from fipy.terms.binaryTerm import _BinaryTerm
 from fipy.terms.cellTerm import CellTerm
 from fipy.terms.faceTerm import FaceTerm
 from fipy.terms.term import Term as _Term
+from fipy.tools import inline as _inline
 from fipy.tools import numerix
+from fipy.tools.dimensions.physicalField import PhysicalField as _PhysicalField
 from fipy.variables.meshVariable import MeshVariable as _MeshVariable
+from fipy.variables.variable import Variable as _Variable
 
 
 _NDARRAY, _MASKED_ARRAY = type(numerix.array(1)), type(numerix.MA.array(1))
@@ -32,14 +35,11 @@ def _make_value(self, value, unit=None, array=None):
     to take its type, and it is called each time any variable is set or an operator
     variable is re-evaluated: about 400 times per three-phase sweep, a tenth of it
     (benchmarks/sweep_cost.py).  Everything else is FiPy's code, line for line."""
-    from fipy.tools import inline
-    from fipy.tools.dimensions import physicalField
-    from fipy.variables.variable import Variable
-    if inline.doInline and hasattr(value, 'iscontiguous') and not value.iscontiguous():
+    if _inline.doInline and hasattr(value, 'iscontiguous') and not value.iscontiguous():
         value = value.copy()
-    if isinstance(value, Variable):
+    if isinstance(value, _Variable):
         value = value.value
-    PF = physicalField.PhysicalField
+    PF = _PhysicalField
     if not isinstance(value, PF):
         if getattr(self, '_value', None) is not None:
             v = self._value
@@ -61,16 +61,35 @@ def _make_value(self, value, unit=None, array=None):
     return value
 
 
-def _install_make_value():
-    """Use :func:`_make_value` for FiPy 4.0.x, whose ``_makeValue`` it copies (other
-    versions keep their own)."""
-    from fipy.variables.variable import Variable
-    if fp.__version__.startswith("4.0.") and Variable._makeValue.__name__ == "_makeValue":
-        Variable._fipy_make_value = Variable._makeValue
-        Variable._makeValue = _make_value
+def _global_to_local_value(self, value):
+    """FiPy 4.0's ``MeshVariable._globalToLocalValue`` for a numpy array: the same
+    indexing, in numpy.  FiPy wraps the array in a constant variable and indexes that,
+    which makes an operator variable and a new class on every ``setValue`` of a mesh
+    variable (about 50 per three-phase sweep, a tenth of it).  Anything but a plain
+    array goes to FiPy's own code."""
+    if type(value) is not _NDARRAY:
+        return _MeshVariable._fipy_global_to_local_value(self, value)
+    if value.ndim > 0 and value.shape[-1] == self._globalNumberOfElements and value.shape[-1] != 0:
+        return value[..., self._globalOverlappingIDs]
+    return value
 
 
-_install_make_value()
+def _install_overhead_fixes():
+    """Use :func:`_make_value` and :func:`_global_to_local_value` for FiPy 4.0.x, whose
+    functions they copy (other FiPy versions keep their own); tested to give FiPy's values
+    (tests/test_terms.py)."""
+    if not fp.__version__.startswith("4.0."):
+        return
+    if not hasattr(_Variable, "_fipy_make_value"):
+        _Variable._fipy_make_value = _Variable._makeValue
+        _Variable._makeValue = _make_value
+    if not hasattr(_MeshVariable, "_fipy_global_to_local_value"):
+        _MeshVariable._fipy_global_to_local_value = _MeshVariable._globalToLocalValue
+        _MeshVariable._globalToLocalValue = _global_to_local_value
+
+
+_install_overhead_fixes()
+
 
 
 class NewtonSourceTerm(fp.ImplicitSourceTerm):

@@ -164,3 +164,30 @@ def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
             states.append(model.get_state())
     for k in states[0]:
         np.testing.assert_array_equal(states[1][k], states[0][k])
+
+
+def test_fipy_overhead_fixes_give_fipys_values():
+    """terms._make_value and terms._global_to_local_value (installed on FiPy 4.0's Variable
+    and MeshVariable) return what FiPy's own functions return, type and bits."""
+    from fipy.variables.meshVariable import MeshVariable
+    from fipy.variables.variable import Variable
+    from cavities import terms
+    assert Variable._makeValue is terms._make_value
+    assert MeshVariable._globalToLocalValue is terms._global_to_local_value
+    mesh = fp.Grid1D(nx=5)
+    rng = np.random.default_rng(0)
+    holders = [fp.CellVariable(mesh=mesh, value=rng.random(5)), fp.FaceVariable(mesh=mesh, rank=1),
+               fp.Variable(value=2.0), fp.Variable()]
+    values = [rng.random(5), rng.random(6), rng.random((1, 6)), 3.0, 4, [1.0, 2.0], (1.0, 2.0), None,
+              np.ma.array([1.0, 2.0], mask=[0, 1]), fp.Variable(value=1.5), holders[0], np.float64(2.5),
+              np.arange(5)]
+    for holder in holders:
+        for value in values:
+            ours, fipys = terms._make_value(holder, value), Variable._fipy_make_value(holder, value)
+            assert type(ours) is type(fipys)
+            np.testing.assert_array_equal(np.asarray(ours), np.asarray(fipys))
+            if isinstance(holder, MeshVariable) and not isinstance(value, (list, tuple)):
+                ours = terms._global_to_local_value(holder, value)
+                fipys = MeshVariable._fipy_global_to_local_value(holder, value)
+                assert type(ours) is type(fipys)
+                np.testing.assert_array_equal(np.asarray(ours), np.asarray(fipys))
