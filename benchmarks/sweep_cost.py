@@ -4,11 +4,14 @@
 
 ``--stock`` adds a row per scene with FiPy's own coupled assembly for comparison:
 ``sparse_assembly`` off (every term built once per coupled variable, cell terms through
-operator variables) and FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term)
-instead of :class:`cavities.stepper.LinearLUSolver`'s triplet matrix.  (The constraint
-shortcut of :class:`cavities.terms.DiffusionTerm` stays on in both rows.)
+operator variables), FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term)
+instead of :class:`cavities.stepper.LinearLUSolver`'s triplet matrix, and FiPy's own
+face-term builds and value handling (:func:`cavities.terms.fipys_own_builds`).  (The
+zero-constraint shortcut of the face terms stays on in both rows.)  Each entry is the
+median of ``--repeat`` sweeps.
 """
 import argparse
+import contextlib
 import os
 import statistics
 import sys
@@ -28,6 +31,7 @@ def main():
     _import_fipy_cleanly()
     from cavities import scenes
     from cavities.stepper import default_solver
+    from cavities.terms import fipys_own_builds
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
     print("|---|---|" + "---|" * len(args.cells.split(",")))
@@ -35,15 +39,16 @@ def main():
         row = []
         for n in (int(c) for c in args.cells.split(",")):
             sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
-            m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
-            solver = default_solver(stock=not sparse)
-            m.update_old()
-            m.sweep(1e-7, solver)
-            times = []
-            for _ in range(args.repeat):
-                t0 = time.perf_counter()
+            with contextlib.nullcontext() if sparse else fipys_own_builds():
+                m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
+                solver = default_solver(stock=not sparse)
+                m.update_old()
                 m.sweep(1e-7, solver)
-                times.append(time.perf_counter() - t0)
+                times = []
+                for _ in range(args.repeat):
+                    t0 = time.perf_counter()
+                    m.sweep(1e-7, solver)
+                    times.append(time.perf_counter() - t0)
             row.append(f"{1e3 * statistics.median(times):.1f}")  # the median: robust to a busy machine
         label = name if sparse else f"{name} (stock assembly)"
         print(f"| {label} | {', '.join(m.variables)} | " + " | ".join(row) + " |", flush=True)

@@ -12,6 +12,8 @@ Two measured facts (``shared/FIPY_NOTES.md``) shape this module:
 """
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import fipy as fp
 from fipy.terms.binaryTerm import _BinaryTerm
@@ -82,13 +84,29 @@ def _install_overhead_fixes():
         return
     if not hasattr(_Variable, "_fipy_make_value"):
         _Variable._fipy_make_value = _Variable._makeValue
-        _Variable._makeValue = _make_value
-    if not hasattr(_MeshVariable, "_fipy_global_to_local_value"):
         _MeshVariable._fipy_global_to_local_value = _MeshVariable._globalToLocalValue
-        _MeshVariable._globalToLocalValue = _global_to_local_value
+    _Variable._makeValue = _make_value
+    _MeshVariable._globalToLocalValue = _global_to_local_value
 
 
 _install_overhead_fixes()
+_NUMPY_FACE_BUILDS = [True]
+
+
+@contextlib.contextmanager
+def fipys_own_builds():
+    """Within: FiPy's own face-term builds, ``_makeValue`` and ``_globalToLocalValue``
+    (the zero-constraint shortcut stays); for comparisons (tests, benchmarks/sweep_cost.py)."""
+    _NUMPY_FACE_BUILDS[0] = False
+    if hasattr(_Variable, "_fipy_make_value"):
+        _Variable._makeValue = _Variable._fipy_make_value
+        _MeshVariable._globalToLocalValue = _MeshVariable._fipy_global_to_local_value
+    try:
+        yield
+    finally:
+        _NUMPY_FACE_BUILDS[0] = True
+        _install_overhead_fixes()
+
 
 
 
@@ -123,6 +141,8 @@ class _FaceGeometry:
         self.cells = np.arange(mesh.numberOfCells)
         self.zero_cells = np.zeros(mesh.numberOfCells)
         self.nonzeros_per_row = np.asarray(mesh._neighborsPerCell)[..., mesh._localNonOverlappingCellIDs] + 1
+        for array in vars(self).values():  # shared by every build (the matrix keeps references)
+            array.flags.writeable = False
 
 
 def _face_geometry(mesh):
@@ -134,12 +154,19 @@ def _face_geometry(mesh):
 
 def _face_values(coeff, mesh, rank):
     """The numpy values of a face coefficient of the given rank, or None when it is not a
-    plain face field (or a scalar, for rank 0) that the numpy builds below can take."""
+    plain face field (or a scalar, for rank 0) that the numpy builds below can take.  A
+    value with physical units is left to FiPy, which puts its number in the coefficient's
+    own unit into the matrix (numpy would take it in SI units)."""
+    if not _NUMPY_FACE_BUILDS[0]:
+        return None
     if isinstance(coeff, fp.FaceVariable):
-        return np.asarray(coeff.value) if coeff.rank == rank and coeff.mesh is mesh else None
-    if rank == 0 and isinstance(coeff, fp.Variable) and not isinstance(coeff, _MeshVariable) and coeff.shape == ():
-        return np.asarray(coeff.value)
-    return None
+        if coeff.rank != rank or coeff.mesh is not mesh:
+            return None
+    elif not (rank == 0 and isinstance(coeff, fp.Variable) and not isinstance(coeff, _MeshVariable)
+              and coeff.shape == ()):
+        return None
+    value = coeff.value
+    return value if type(value) is _NDARRAY else None
 
 
 class DiffusionTerm(fp.DiffusionTerm):

@@ -148,14 +148,14 @@ def test_numpy_face_term_builds_are_fipys(mesh, kind):
 
 @pytest.mark.parametrize("scene", ["liquid-solid", "formation", "collapse"])
 def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
-    """With the numpy face-term builds the coupled sweeps are bit for bit those of FiPy's
-    own face-term builds, so runs (and round-off-seeded patterns) are unchanged."""
+    """With the numpy face-term builds and the overhead fixes the coupled sweeps are bit for
+    bit those of FiPy's own builds, so runs (and round-off-seeded patterns) are unchanged."""
     from cavities import terms
     states = []
     for numpy_builds in (False, True):
         with contextlib.ExitStack() as stack:
             if not numpy_builds:
-                stack.enter_context(mock.patch.object(terms, "_face_values", return_value=None))
+                stack.enter_context(terms.fipys_own_builds())
             sc, p, o, cells, _, _ = scenes.setup(scene, cells=40)
             model = sc.build(sc, sc.domain(cells, o), p, o)
             model.update_old()
@@ -191,3 +191,29 @@ def test_fipy_overhead_fixes_give_fipys_values():
                 fipys = MeshVariable._fipy_global_to_local_value(holder, value)
                 assert type(ours) is type(fipys)
                 np.testing.assert_array_equal(np.asarray(ours), np.asarray(fipys))
+
+
+def test_a_coefficient_with_units_is_left_to_fipy():
+    """FiPy puts a dimensional coefficient's number in its own unit into the matrix; the
+    numpy build would take SI units, so such a coefficient takes FiPy's build."""
+    mesh = fp.Grid1D(nx=4)
+    var = fp.CellVariable(mesh=mesh, value=1.0)
+    cls = default_solver()._matrixClass
+    for coeff in (fp.Variable("2 cm**2/s"), fp.FaceVariable(mesh=mesh, value=2.0, unit="cm**2/s")):
+        ours = DiffusionTerm(coeff=coeff, var=var)._buildMatrix(var, cls)[1].matrix.toarray()
+        fipys = fp.DiffusionTerm(coeff=coeff, var=var)._buildMatrix(var, cls)[1].matrix.toarray()
+        np.testing.assert_array_equal(ours, fipys)
+        assert ours[0, 0] == -2.0
+
+
+def test_fipys_own_builds_switches_everything_back():
+    from fipy.variables.meshVariable import MeshVariable
+    from fipy.variables.variable import Variable
+    from cavities import terms
+    mesh = fp.Grid1D(nx=3)
+    with terms.fipys_own_builds():
+        assert Variable._makeValue is Variable._fipy_make_value
+        assert MeshVariable._globalToLocalValue is MeshVariable._fipy_global_to_local_value
+        assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is None
+    assert Variable._makeValue is terms._make_value
+    assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is not None
