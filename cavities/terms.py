@@ -23,6 +23,7 @@ from fipy.terms.term import Term as _Term
 from fipy.tools import inline as _inline
 from fipy.tools import numerix
 from fipy.tools.dimensions.physicalField import PhysicalField as _PhysicalField
+from fipy.variables.faceGradVariable import _FaceGradVariable
 from fipy.variables.meshVariable import MeshVariable as _MeshVariable
 from fipy.variables.variable import Variable as _Variable
 
@@ -76,17 +77,57 @@ def _global_to_local_value(self, value):
     return value
 
 
+class _FaceGradGeometry:
+    """What :func:`_face_grad_value` needs of a mesh, or ``usable = False`` where FiPy's
+    face gradient has tangential parts (2D, 3D) or an exterior face between two cells."""
+
+    def __init__(self, mesh):
+        self.id1, self.id2 = (np.asarray(ids) for ids in mesh._adjacentCellIDs)
+        exterior = np.asarray(mesh.exteriorFaces, dtype=bool)
+        self.usable = bool(not np.any(np.asarray(mesh._faceTangents1))
+                           and not np.any(np.asarray(mesh._faceTangents2))
+                           and np.array_equal(self.id1[exterior], self.id2[exterior]))
+        self.distances = np.asarray(mesh._cellDistances)
+        self.normals = np.asarray(mesh._orientedFaceNormals)
+        for array in (self.id1, self.id2, self.distances, self.normals):
+            array.flags.writeable = False
+
+
+def _face_grad_value(self):
+    """FiPy 4.0's face gradient (``_FaceGradVariable._calcValueNoInline``) in numpy for an
+    unconstrained scalar variable on a mesh without face tangents (1D).
+
+    FiPy's value there is n_f (v[id2] - v[id1]) / d_f plus tangential parts that are zero,
+    the exterior faces taking the face value, which for an unconstrained variable is the
+    adjacent cell's own value.  FiPy evaluates it through masked arrays and the cell
+    gradient, a sixth of a 1D three-phase sweep.  Equal to FiPy's values (tested), up to
+    the sign of a zero gradient.  Everything else is FiPy's own code."""
+    var, mesh = self.var, self.mesh
+    geometry = mesh.__dict__.get("_cavities_face_grad_geometry")
+    if geometry is None:
+        geometry = mesh._cavities_face_grad_geometry = _FaceGradGeometry(mesh)
+    if not geometry.usable or var.rank != 0 or var.arithmeticFaceValue.constraints:
+        return self._fipy_calc_value_no_inline()
+    value = var.value
+    if type(value) is not _NDARRAY:  # e.g. with units
+        return self._fipy_calc_value_no_inline()
+    N = (value[geometry.id2] - value[geometry.id1]) / geometry.distances
+    return geometry.normals * N[np.newaxis]
+
+
 def _install_overhead_fixes():
-    """Use :func:`_make_value` and :func:`_global_to_local_value` for FiPy 4.0.x, whose
-    functions they copy (other FiPy versions keep their own); tested to give FiPy's values
+    """Use :func:`_make_value`, :func:`_global_to_local_value` and :func:`_face_grad_value`
+    for FiPy 4.0.x, whose functions they copy (other FiPy versions keep their own); tested to give FiPy's values
     (tests/test_terms.py)."""
     if not fp.__version__.startswith("4.0."):
         return
     if not hasattr(_Variable, "_fipy_make_value"):
         _Variable._fipy_make_value = _Variable._makeValue
         _MeshVariable._fipy_global_to_local_value = _MeshVariable._globalToLocalValue
+        _FaceGradVariable._fipy_calc_value_no_inline = _FaceGradVariable._calcValueNoInline
     _Variable._makeValue = _make_value
     _MeshVariable._globalToLocalValue = _global_to_local_value
+    _FaceGradVariable._calcValueNoInline = _face_grad_value
 
 
 _install_overhead_fixes()
@@ -95,12 +136,14 @@ _NUMPY_FACE_BUILDS = [True]
 
 @contextlib.contextmanager
 def fipys_own_builds():
-    """Within: FiPy's own face-term builds, ``_makeValue`` and ``_globalToLocalValue``
+    """Within: FiPy's own face-term builds, ``_makeValue``, ``_globalToLocalValue`` and face
+    gradients
     (the zero-constraint shortcut stays); for comparisons (tests, benchmarks/sweep_cost.py)."""
     _NUMPY_FACE_BUILDS[0] = False
     if hasattr(_Variable, "_fipy_make_value"):
         _Variable._makeValue = _Variable._fipy_make_value
         _MeshVariable._globalToLocalValue = _MeshVariable._fipy_global_to_local_value
+        _FaceGradVariable._calcValueNoInline = _FaceGradVariable._fipy_calc_value_no_inline
     try:
         yield
     finally:

@@ -217,3 +217,23 @@ def test_fipys_own_builds_switches_everything_back():
         assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is None
     assert Variable._makeValue is terms._make_value
     assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is not None
+
+
+@pytest.mark.parametrize("mesh", _MESHES, ids=_MESH_IDS)
+@pytest.mark.parametrize("constrained", [False, True], ids=["free", "constrained"])
+def test_face_gradients_are_fipys(mesh, constrained):
+    """terms._face_grad_value (1D, unconstrained: in numpy; otherwise FiPy's own code) gives
+    FiPy's face gradients, also after the variable changes."""
+    from cavities import terms
+    rng = np.random.default_rng(5)
+    var = fp.CellVariable(mesh=mesh, value=rng.random(mesh.numberOfCells))
+    if constrained:
+        var.constrain(0.3, mesh.exteriorFaces & (mesh.faceCenters[0] < 1e-9))
+        var.faceGrad.constrain([[0.7]] if mesh.dim == 1 else [[0.7], [0.0]], mesh.facesRight)
+    for _ in range(2):
+        ours = terms._face_grad_value(var.faceGrad)
+        fipys = var.faceGrad._fipy_calc_value_no_inline()
+        assert type(ours) is type(fipys)
+        np.testing.assert_array_equal(ours, fipys)
+        var.setValue(rng.random(mesh.numberOfCells))
+    assert mesh._cavities_face_grad_geometry.usable == (mesh.dim == 1)
