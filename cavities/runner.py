@@ -66,6 +66,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                 wall_time=time.perf_counter() - wall0,
                 stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
                        "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,
+                       "over_time_error": stepper.stats.over_time_error,
                        "rejection_reasons": dict(stepper.stats.reasons)},
                 totals=snaps.totals)
     result = Result(x=domain.x, t=np.array(snaps.t),

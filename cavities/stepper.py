@@ -34,6 +34,15 @@ from .models import InadmissibleState
 from .parameters import POSITIVE, Range, check
 
 
+#: A step whose Newton sweeps converged on its last allowed attempt, after a time-error
+#: rejection, is accepted when its time error is at most this.  Near a non-smooth event (damage
+#: switching on as cavities open) the predictor's error estimate can stop falling with dt: four
+#: of the 400 Fig 3.4 runs sat at 1.01-1.07 over their last 11 attempts, while dt fell by 4x,
+#: and failed.  No run that succeeds otherwise is changed (a step on its last attempt with an
+#: error above 1 failed the run); such steps are counted in ``Stats.over_time_error``.
+LAST_ATTEMPT_TIME_ERROR = 2.0
+
+
 class RunFailed(RuntimeError):
     """Repeated step failure; ``t`` is the time reached."""
 
@@ -187,6 +196,8 @@ class Stats:
     sweeps: int = 0
     rejected: int = 0
     damped: int = 0
+    #: steps accepted on their last allowed attempt with a time error in (1, LAST_ATTEMPT_TIME_ERROR]
+    over_time_error: int = 0
     reasons: Dict[str, int] = field(default_factory=dict)
     wall: float = 0.0
     sweep_history: List[int] = field(default_factory=list)
@@ -250,8 +261,9 @@ class Stepper:
         change = max(float(np.max(np.abs(new[k] - start[k]))) for k in names)
         return lte / (o.time_atol + o.time_rtol * change)
 
-    def _attempt(self, dt):
-        """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence."""
+    def _attempt(self, dt, last=False):
+        """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence.
+        ``last``: the step's last allowed attempt, after a time-error rejection (see ``step``)."""
         m, o = self.model, self.options
         m.update_old()
         m.set_time(self.t + dt, dt)  # time-dependent coefficients (a moving piston) at the new time
@@ -285,7 +297,7 @@ class Stepper:
                 err = math.nan
                 if o.time_rtol is not None and guess is not None:
                     err = self._time_error(dt, start, new, guess)
-                    if err > 1.0:
+                    if err > 1.0 and not (last and err <= LAST_ATTEMPT_TIME_ERROR):
                         self._error_shrink = max(0.2, 0.9 / math.sqrt(err))
                         raise _NoConvergence(f"time error {err:.3g} > 1")
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
@@ -300,10 +312,11 @@ class Stepper:
         o, m = self.options, self.model
         saved = m.get_state()
         failures = 0
+        time_error_before = False
         while True:
             dt = min(self.dt, dt_limit, o.dt_max)
             try:
-                info = self._attempt(dt)
+                info = self._attempt(dt, last=time_error_before and failures == o.max_failures - 1)
                 if dt < o.dt_min:
                     raise _NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
             except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
@@ -313,7 +326,8 @@ class Stepper:
                 reason = re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])  # a category
                 self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
                 failures += 1
-                self.dt = dt * (self._error_shrink if str(err).startswith("time error") else o.shrink)
+                time_error_before = str(err).startswith("time error")
+                self.dt = dt * (self._error_shrink if time_error_before else o.shrink)
                 if failures >= o.max_failures or self.dt < o.dt_min:
                     raise RunFailed(
                         f"step from t = {self.t:.6g} failed {failures} times, last with dt = "
@@ -322,6 +336,7 @@ class Stepper:
             self._previous = (saved, dt)
             self.t = info.t
             self.stats.steps += 1
+            self.stats.over_time_error += info.time_error > 1.0
             self.stats.sweep_history.append(info.sweeps)
             if dt >= self.dt * (1 - 1e-12):  # a full step: adapt
                 if info.sweeps <= o.easy_sweeps and info.change < 0.5 * o.max_change:

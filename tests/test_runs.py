@@ -225,3 +225,43 @@ def test_a_step_whose_updates_are_all_damped_fails_saying_so():
     with pytest.raises(RunFailed, match=r"no convergence in 4 sweeps \(update .*\): 4 of them damped"):
         st.step()
     assert st.stats.reasons == {"no convergence in # sweeps (update #)": 2}  # the category is unchanged
+
+
+class _Relaxing:
+    """A one-cell 'model' relaxing towards 1/2: every sweep converges at once."""
+
+    def __init__(self):
+        self.f, self.old = np.array([0.1]), np.array([0.1])
+
+    def update_old(self): self.old = self.f.copy()
+    def set_time(self, t, dt=None): pass
+    def limited_fields(self): return ("f",)
+    def evolved_values(self): return {"f": self.f.copy()}
+    def get_state(self): return {"f": self.f.copy()}
+    def set_state(self, state, old=True): self.f = state["f"].copy()
+    def check_admissible(self): pass
+
+    def sweep(self, dt, solver):
+        self.f = (self.old + dt * 0.5) / (1 + dt)  # backward Euler for f' = 1/2 - f
+        return 0.0
+
+
+@pytest.mark.parametrize("stuck_error, accepted", [(1.05, True), (2.5, False)])
+def test_a_time_error_that_does_not_fall_with_dt_is_accepted_on_the_last_attempt(stuck_error, accepted):
+    """Near a non-smooth event the predictor's error estimate can stop falling with dt
+    (four Fig 3.4 runs sat at 1.01-1.07 for 11 attempts).  On the last allowed attempt a
+    converged step with an error up to stepper.LAST_ATTEMPT_TIME_ERROR is accepted and
+    counted; a larger error still fails the run."""
+    from cavities.stepper import LAST_ATTEMPT_TIME_ERROR, StepperOptions
+    assert 1.05 < LAST_ATTEMPT_TIME_ERROR < 2.5
+    st = Stepper(_Relaxing(), StepperOptions(time_rtol=0.1, dt0=1e-3, max_failures=6), solver=object())
+    st.step()  # the first step has no predictor, hence no time error
+    st._time_error = lambda *args: stuck_error
+    if not accepted:
+        with pytest.raises(RunFailed, match="failed 6 times.*time error 2.5 > 1"):
+            st.step()
+        return
+    info = st.step()
+    assert st.stats.rejected == 5 and st.stats.over_time_error == 1 and st.stats.steps == 2
+    assert info.time_error == stuck_error
+    assert info.dt == pytest.approx(1e-3 * 1.5 * (0.9 / np.sqrt(stuck_error)) ** 5, rel=1e-9)
