@@ -77,22 +77,6 @@ def _global_to_local_value(self, value):
     return value
 
 
-class _FaceGradGeometry:
-    """What :func:`_face_grad_value` needs of a mesh, or ``usable = False`` where FiPy's
-    face gradient has tangential parts (2D, 3D) or an exterior face between two cells."""
-
-    def __init__(self, mesh):
-        self.id1, self.id2 = (np.asarray(ids) for ids in mesh._adjacentCellIDs)
-        exterior = np.asarray(mesh.exteriorFaces, dtype=bool)
-        self.usable = bool(not np.any(np.asarray(mesh._faceTangents1))
-                           and not np.any(np.asarray(mesh._faceTangents2))
-                           and np.array_equal(self.id1[exterior], self.id2[exterior]))
-        self.distances = np.asarray(mesh._cellDistances)
-        self.normals = np.asarray(mesh._orientedFaceNormals)
-        for array in (self.id1, self.id2, self.distances, self.normals):
-            array.flags.writeable = False
-
-
 def _face_grad_value(self):
     """FiPy 4.0's face gradient (``_FaceGradVariable._calcValueNoInline``) in numpy for an
     unconstrained scalar variable on a mesh without face tangents (1D).
@@ -102,23 +86,19 @@ def _face_grad_value(self):
     adjacent cell's own value.  FiPy evaluates it through masked arrays and the cell
     gradient, a sixth of a 1D three-phase sweep.  Equal to FiPy's values (tested), up to
     the sign of a zero gradient.  Everything else is FiPy's own code."""
-    var, mesh = self.var, self.mesh
-    geometry = mesh.__dict__.get("_cavities_face_grad_geometry")
-    if geometry is None:
-        geometry = mesh._cavities_face_grad_geometry = _FaceGradGeometry(mesh)
-    if not geometry.usable or var.rank != 0 or var.arithmeticFaceValue.constraints:
+    var = self.var
+    g = _face_geometry(self.mesh)
+    value = var.value if g.gradient_in_numpy and var.rank == 0 else None
+    if type(value) is not _NDARRAY or var.arithmeticFaceValue.constraints:  # (not: e.g. units)
         return self._fipy_calc_value_no_inline()
-    value = var.value
-    if type(value) is not _NDARRAY:  # e.g. with units
-        return self._fipy_calc_value_no_inline()
-    N = (value[geometry.id2] - value[geometry.id1]) / geometry.distances
-    return geometry.normals * N[np.newaxis]
+    N = (value[g.all_id2] - value[g.all_id1]) / g.all_distances
+    return g.normals * N[np.newaxis]
 
 
 def _install_overhead_fixes():
     """Use :func:`_make_value`, :func:`_global_to_local_value` and :func:`_face_grad_value`
-    for FiPy 4.0.x, whose functions they copy (other FiPy versions keep their own); tested to give FiPy's values
-    (tests/test_terms.py)."""
+    for FiPy 4.0.x, whose functions they copy (other FiPy versions keep their own); tested
+    to give FiPy's values (tests/test_terms.py)."""
     if not fp.__version__.startswith("4.0."):
         return
     if not hasattr(_Variable, "_fipy_make_value"):
@@ -131,15 +111,16 @@ def _install_overhead_fixes():
 
 
 _install_overhead_fixes()
-_NUMPY_FACE_BUILDS = [True]
+_numpy_face_builds = True  # False within fipys_own_builds()
 
 
 @contextlib.contextmanager
 def fipys_own_builds():
     """Within: FiPy's own face-term builds, ``_makeValue``, ``_globalToLocalValue`` and face
-    gradients
-    (the zero-constraint shortcut stays); for comparisons (tests, benchmarks/sweep_cost.py)."""
-    _NUMPY_FACE_BUILDS[0] = False
+    gradients (the zero-constraint shortcut stays); for comparisons (tests,
+    benchmarks/sweep_cost.py)."""
+    global _numpy_face_builds
+    _numpy_face_builds = False
     if hasattr(_Variable, "_fipy_make_value"):
         _Variable._makeValue = _Variable._fipy_make_value
         _MeshVariable._globalToLocalValue = _MeshVariable._fipy_global_to_local_value
@@ -147,10 +128,8 @@ def fipys_own_builds():
     try:
         yield
     finally:
-        _NUMPY_FACE_BUILDS[0] = True
+        _numpy_face_builds = True
         _install_overhead_fixes()
-
-
 
 
 class NewtonSourceTerm(fp.ImplicitSourceTerm):
@@ -169,30 +148,45 @@ def _unconstrained(var):
     return not (var.arithmeticFaceValue.constraints or var.faceGrad.constraints)
 
 
+def _per_mesh(mesh, name, build):
+    """``build(mesh)``, made once per mesh and kept on it (a mesh's geometry does not change)."""
+    value = mesh.__dict__.get(name)
+    if value is None:
+        value = build(mesh)
+        setattr(mesh, name, value)
+    return value
+
+
 class _FaceGeometry:
-    """The interior-face arrays FiPy's face terms index on every build, taken once per mesh
-    (a mesh's geometry does not change; FiPy recomputes them as masked arrays each time)."""
+    """The face arrays FiPy's face terms and face gradients index on every build, taken
+    once per mesh (FiPy recomputes them as masked arrays each time): interior faces for
+    the term matrices, all faces (``all_*``) for the gradients.  ``gradient_in_numpy``:
+    the mesh has no face tangents (1D) and each exterior face has one cell, where
+    :func:`_face_grad_value` is FiPy's face gradient."""
 
     def __init__(self, mesh):
-        interior = np.nonzero(np.asarray(mesh.interiorFaces))[0]
-        id1, id2 = (np.asarray(ids)[interior] for ids in mesh._adjacentCellIDs)
-        self.id1, self.id2 = id1, id2
-        self.interior = interior
-        self.areas = np.asarray(mesh._faceAreas)[interior]
-        self.distances = np.asarray(mesh._cellDistances)[interior]
-        self.projections = np.asarray(mesh._orientedAreaProjections)[:, interior]
+        self.all_id1, self.all_id2 = (np.asarray(ids) for ids in mesh._adjacentCellIDs)
+        self.all_distances = np.asarray(mesh._cellDistances)
+        self.normals = np.asarray(mesh._orientedFaceNormals)
+        exterior = np.asarray(mesh.exteriorFaces, dtype=bool)
+        self.gradient_in_numpy = bool(not np.any(np.asarray(mesh._faceTangents1))
+                                      and not np.any(np.asarray(mesh._faceTangents2))
+                                      and np.array_equal(self.all_id1[exterior], self.all_id2[exterior]))
+        self.interior = np.nonzero(np.asarray(mesh.interiorFaces))[0]
+        self.id1, self.id2 = self.all_id1[self.interior], self.all_id2[self.interior]
+        self.areas = np.asarray(mesh._faceAreas)[self.interior]
+        self.distances = self.all_distances[self.interior]
+        self.projections = np.asarray(mesh._orientedAreaProjections)[:, self.interior]
         self.cells = np.arange(mesh.numberOfCells)
         self.zero_cells = np.zeros(mesh.numberOfCells)
         self.nonzeros_per_row = np.asarray(mesh._neighborsPerCell)[..., mesh._localNonOverlappingCellIDs] + 1
         for array in vars(self).values():  # shared by every build (the matrix keeps references)
-            array.flags.writeable = False
+            if isinstance(array, np.ndarray):
+                array.flags.writeable = False
 
 
 def _face_geometry(mesh):
-    geometry = mesh.__dict__.get("_cavities_face_geometry")
-    if geometry is None:
-        geometry = mesh._cavities_face_geometry = _FaceGeometry(mesh)
-    return geometry
+    return _per_mesh(mesh, "_cavities_face_geometry", _FaceGeometry)
 
 
 def _face_values(coeff, mesh, rank):
@@ -200,7 +194,7 @@ def _face_values(coeff, mesh, rank):
     plain face field (or a scalar, for rank 0) that the numpy builds below can take.  A
     value with physical units is left to FiPy, which puts its number in the coefficient's
     own unit into the matrix (numpy would take it in SI units)."""
-    if not _NUMPY_FACE_BUILDS[0]:
+    if not _numpy_face_builds:
         return None
     if isinstance(coeff, fp.FaceVariable):
         if coeff.rank != rank or coeff.mesh is not mesh:
@@ -327,10 +321,7 @@ class FaceDivergence:
 
 def face_divergence(mesh):
     """The :class:`FaceDivergence` of ``mesh`` (built once per mesh)."""
-    op = getattr(mesh, "_cavities_divergence", None)
-    if op is None:
-        op = mesh._cavities_divergence = FaceDivergence(mesh)
-    return op
+    return _per_mesh(mesh, "_cavities_divergence", FaceDivergence)
 
 
 class NewtonFlux:

@@ -236,4 +236,4 @@ def test_face_gradients_are_fipys(mesh, constrained):
         assert type(ours) is type(fipys)
         np.testing.assert_array_equal(ours, fipys)
         var.setValue(rng.random(mesh.numberOfCells))
-    assert mesh._cavities_face_grad_geometry.usable == (mesh.dim == 1)
+    assert mesh._cavities_face_geometry.gradient_in_numpy == (mesh.dim == 1)
