@@ -549,8 +549,13 @@ def _plot_3_2(results, png):
 #: D = 1.1), and a 5e-14 noise sits so close to the round-off drift of a step (~1e-13)
 #: that the time-error control (atol 1e-13) chased round-off at dt ~ 3e-4; with 1e-6 and
 #: atol 1e-9 the noise stays far above round-off and far above the error floor.
+#: time_rtol is 0.2, not the scene's 0.1: over 5 seeds at each D
+#: (benchmarks/fig3_4_tolerance.py, docs/performance.md) it takes 36 % fewer sweeps and moves
+#: a run's cavity size by at most 0.0022 on average (D = 1.1, about one cell), against a spread
+#: between realisations of 0.0003-0.016; the formation time comes 7-8 % earlier (backward
+#: Euler's growth rate is over-predicted more at s dt ~ 0.28).
 FIG3_4 = dict(cells=500, t_end=2.0, realisations=50, D=(0.8, 1.1, 1.25, 1.5, 2.0, 3.0, 4.0, 5.0),
-              set_values={"stop": "formed", "amplitude": 1e-6, "time_atol": 1e-9})
+              set_values={"stop": "formed", "amplitude": 1e-6, "time_atol": 1e-9, "time_rtol": 0.2})
 #: the quick version: a periodic cell of length 0.25 with 64 cells (dx = 0.004, N = 250 on L = 1),
 #: one realisation at two D, a 1e-3 noise and looser step control
 FIG3_4_QUICK = dict(cells=64, t_end=0.5, realisations=1, D=(1.5, 3.0),

@@ -42,6 +42,11 @@ from .parameters import POSITIVE, Range, check
 #: error above 1 failed the run); such steps are counted in ``Stats.over_time_error``.
 LAST_ATTEMPT_TIME_ERROR = 2.0
 
+#: The step factor after a time-error test aims at this error (a safety factor below 1).
+#: The error is measured relative to the step's own change, so it is of first order in dt
+#: (about s dt / (2 time_rtol) for a mode growing at rate s); see ``_error_step_factor``.
+ERROR_TARGET = 0.7
+
 
 class RunFailed(RuntimeError):
     """Repeated step failure; ``t`` is the time reached."""
@@ -69,8 +74,9 @@ class StepperOptions:
     predictor: bool = True
     #: relative time-accuracy control (None: off).  The local error of backward
     #: Euler, estimated from the predictor, must stay below ``time_rtol`` times the
-    #: step's own change (plus ``time_atol``): for a mode growing or decaying at rate
-    #: s this keeps |s dt| <~ 2 time_rtol, whatever the mode's amplitude.
+    #: step's own change (plus ``time_atol``): for a mode growing at rate s, backward
+    #: Euler's error is s dt / (2 time_rtol), so the steps settle at s dt = 2 ERROR_TARGET
+    #: time_rtol (1.4 time_rtol), whatever the mode's amplitude.
     time_rtol: Optional[float] = None
     time_atol: float = 1e-13
     #: halve a sweep's update while it leaves the admissible set (instead of rejecting the step)
@@ -259,7 +265,25 @@ class Stepper:
         names = self.model.limited_fields()
         lte = max(float(np.max(np.abs(new[k] - guess[k]))) for k in names) * dt / (dt + dt_prev)
         change = max(float(np.max(np.abs(new[k] - start[k]))) for k in names)
+        self._error_parts = (lte, change)
         return lte / (o.time_atol + o.time_rtol * change)
+
+    def _error_step_factor(self):
+        """The factor f on dt that brings the last time error to ``ERROR_TARGET``.
+
+        The local error of backward Euler grows as dt^2, the step's change as dt, so at f dt
+        the error is f^2 lte / (atol + rtol f change): first order in dt where the relative
+        part dominates, second order where atol does.  f is the positive root of
+        lte f^2 - target rtol change f - target atol = 0.  (The square-root rule used
+        before this assumed second order throughout: after a rejection it shrank dt too
+        little, and the retry failed again in more than half the cases near a cavity's
+        opening.)"""
+        o = self.options
+        lte, change = self._error_parts
+        if lte <= 0.0:
+            return math.inf
+        b, c = ERROR_TARGET * o.time_rtol * change, ERROR_TARGET * o.time_atol
+        return (b + math.sqrt(b * b + 4.0 * lte * c)) / (2.0 * lte)
 
     def _attempt(self, dt, last=False):
         """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence.
@@ -286,8 +310,19 @@ class Stepper:
             n_damped += bool(damped)
             new = m.evolved_values()
             change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
+            update = max(float(np.max(np.abs(new[k] - prev[k]))) for k in m.limited_fields())
             prev = new
             self.stats.sweeps += 1
+            if o.time_rtol is not None and guess is not None and sweep > 1 and not damped and not last:
+                # reject before convergence when the error is certain to exceed 1: the Newton
+                # updates still to come move the iterate by about this update (at most twice it
+                # while they contract by half), so bound the error from below by that much
+                err = self._time_error(dt, start, new, guess)
+                lte, step_change = self._error_parts
+                w = dt / (dt + self._previous[1])
+                if lte - 2.0 * w * update > o.time_atol + o.time_rtol * (step_change + 2.0 * update):
+                    self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
+                    raise _NoConvergence(f"time error {err:.3g} > 1 (after {sweep} sweeps)")
             # converged when this update, or the next one predicted from the
             # observed contraction (change/last_change), is below tol
             if not damped and (change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol)):
@@ -298,7 +333,7 @@ class Stepper:
                 if o.time_rtol is not None and guess is not None:
                     err = self._time_error(dt, start, new, guess)
                     if err > 1.0 and not (last and err <= LAST_ATTEMPT_TIME_ERROR):
-                        self._error_shrink = max(0.2, 0.9 / math.sqrt(err))
+                        self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
                         raise _NoConvergence(f"time error {err:.3g} > 1")
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
             last_change = change
@@ -341,8 +376,8 @@ class Stepper:
             if dt >= self.dt * (1 - 1e-12):  # a full step: adapt
                 if info.sweeps <= o.easy_sweeps and info.change < 0.5 * o.max_change:
                     grow = o.grow
-                    if not math.isnan(info.time_error):  # the usual sqrt rule for a first-order error
-                        grow = min(o.grow, 0.9 / math.sqrt(max(info.time_error, 1e-12)))
+                    if not math.isnan(info.time_error):
+                        grow = min(o.grow, self._error_step_factor())
                     self.dt = dt * max(grow, 1.0)
                 elif info.sweeps >= o.hard_sweeps:
                     self.dt = dt * 0.7

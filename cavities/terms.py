@@ -17,6 +17,7 @@ import contextlib
 import numpy as np
 import fipy as fp
 from fipy.terms.binaryTerm import _BinaryTerm
+from fipy.terms.coupledBinaryTerm import _CoupledBinaryTerm
 from fipy.terms.cellTerm import CellTerm
 from fipy.terms.faceTerm import FaceTerm
 from fipy.terms.term import Term as _Term
@@ -116,9 +117,9 @@ _numpy_face_builds = True  # False within fipys_own_builds()
 
 @contextlib.contextmanager
 def fipys_own_builds():
-    """Within: FiPy's own face-term builds, ``_makeValue``, ``_globalToLocalValue`` and face
-    gradients (the zero-constraint shortcut stays); for comparisons (tests,
-    benchmarks/sweep_cost.py)."""
+    """Within: FiPy's own face-term builds, ``_makeValue``, ``_globalToLocalValue``, face
+    gradients and offset matrix classes (the zero-constraint shortcut stays); for
+    comparisons (tests, benchmarks/sweep_cost.py)."""
     global _numpy_face_builds
     _numpy_face_builds = False
     if hasattr(_Variable, "_fipy_make_value"):
@@ -602,6 +603,25 @@ def _numpy_cell_term_class(cls):
     return _NUMPY_CELL_TERM_CLASSES[cls]
 
 
+_OFFSET_MATRIX_CLASSES = {}
+
+
+class _CoupledTerm(_CoupledBinaryTerm):
+    """FiPy's coupled equations, with each offset matrix class made once.
+
+    FiPy's ``OffsetSparseMatrix`` defines a new class on every call, and the coupled build
+    calls it once per block and sweep (31 class definitions per sweep of the five-unknown
+    model, about 7 % of it).  The class depends only on its arguments, so it is kept."""
+
+    def _offsetMatrix(self, SparseMatrix, equationIndex=0, varIndex=0):
+        if not _numpy_face_builds:  # within fipys_own_builds()
+            return super()._offsetMatrix(SparseMatrix, equationIndex, varIndex)
+        key = (SparseMatrix, len(self._vars), len(self._uncoupledTerms), equationIndex, varIndex)
+        if key not in _OFFSET_MATRIX_CLASSES:
+            _OFFSET_MATRIX_CLASSES[key] = super()._offsetMatrix(SparseMatrix, equationIndex, varIndex)
+        return _OFFSET_MATRIX_CLASSES[key]
+
+
 def couple(*equations, variables, sparse=True):
     """``eq_1 & eq_2 & ...`` solved for ``variables`` (in the same order: variable i
     is the diagonal block of equation i).
@@ -613,8 +633,9 @@ def couple(*equations, variables, sparse=True):
     reproducible.  Fixing the order makes them bit-for-bit reproducible.
 
     With ``sparse`` every sum inside is assembled as a :class:`_SparseBinaryTerm` (same
-    matrices, fewer zero blocks) and every cell term builds from numpy values
-    (:class:`_NumpyCellTerm`, same numbers)."""
+    matrices, fewer zero blocks), every cell term builds from numpy values
+    (:class:`_NumpyCellTerm`, same numbers) and the offset matrix classes are made once
+    (:class:`_CoupledTerm`)."""
     if len(variables) != len(equations):
         raise ValueError("one variable per equation")
     coupled = equations[0]
@@ -622,6 +643,8 @@ def couple(*equations, variables, sparse=True):
         coupled = coupled & eq
     coupled._internalVars = list(variables)
     if sparse:
+        if type(coupled) is _CoupledBinaryTerm:
+            coupled.__class__ = _CoupledTerm
         stack, seen = [coupled], set()
         while stack:
             node = stack.pop()

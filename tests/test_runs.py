@@ -252,11 +252,17 @@ def test_a_time_error_that_does_not_fall_with_dt_is_accepted_on_the_last_attempt
     (four Fig 3.4 runs sat at 1.01-1.07 for 11 attempts).  On the last allowed attempt a
     converged step with an error up to stepper.LAST_ATTEMPT_TIME_ERROR is accepted and
     counted; a larger error still fails the run."""
-    from cavities.stepper import LAST_ATTEMPT_TIME_ERROR, StepperOptions
+    from cavities.stepper import ERROR_TARGET, LAST_ATTEMPT_TIME_ERROR, StepperOptions
     assert 1.05 < LAST_ATTEMPT_TIME_ERROR < 2.5
     st = Stepper(_Relaxing(), StepperOptions(time_rtol=0.1, dt0=1e-3, max_failures=6), solver=object())
     st.step()  # the first step has no predictor, hence no time error
-    st._time_error = lambda *args: stuck_error
+    change = 1e-3
+
+    def stuck(*args):  # an error that stays put whatever dt
+        st._error_parts = (stuck_error * (st.options.time_atol + 0.1 * change), change)
+        return stuck_error
+
+    st._time_error = stuck
     if not accepted:
         with pytest.raises(RunFailed, match="failed 6 times.*time error 2.5 > 1"):
             st.step()
@@ -264,4 +270,59 @@ def test_a_time_error_that_does_not_fall_with_dt_is_accepted_on_the_last_attempt
     info = st.step()
     assert st.stats.rejected == 5 and st.stats.over_time_error == 1 and st.stats.steps == 2
     assert info.time_error == stuck_error
-    assert info.dt == pytest.approx(1e-3 * 1.5 * (0.9 / np.sqrt(stuck_error)) ** 5, rel=1e-9)
+    shrink = ERROR_TARGET / stuck_error  # atol (1e-13) is a 1e-9 share of what is allowed
+    assert info.dt == pytest.approx(1e-3 * 1.5 * shrink ** 5, rel=1e-6)
+
+
+class _Growing:
+    """A one-cell 'model' f' = s f, backward Euler; each sweep halves the distance to the
+    step's solution (a Newton iteration that contracts by 1/2)."""
+
+    s = 100.0
+
+    def __init__(self):
+        self.f, self.old = np.array([1e-6]), np.array([1e-6])
+
+    def update_old(self): self.old = self.f.copy()
+    def set_time(self, t, dt=None): pass
+    def limited_fields(self): return ("f",)
+    def evolved_values(self): return {"f": self.f.copy()}
+    def get_state(self): return {"f": self.f.copy()}
+    def set_state(self, state, old=True): self.f = state["f"].copy()
+    def check_admissible(self): pass
+
+    def sweep(self, dt, solver):
+        self.f = self.f + 0.5 * (self.old / (1 - self.s * dt) - self.f)
+        return 0.0
+
+
+def test_time_error_control_settles_at_its_target_for_a_growing_mode():
+    """Backward Euler's error estimate for f' = s f is s dt / (2 time_rtol) (the step's own
+    change sets the scale), first order in dt.  The step control brings it to
+    stepper.ERROR_TARGET: s dt settles at 2 ERROR_TARGET time_rtol.  (The square-root rule
+    it replaced settled at 1.62 time_rtol, and its retries after a rejection failed again.)"""
+    from cavities.stepper import ERROR_TARGET, StepperOptions
+    model = _Growing()
+    st = Stepper(model, StepperOptions(time_rtol=0.1, time_atol=1e-20, dt0=1e-5, tol=1e-14, max_sweeps=60,
+                                       easy_sweeps=60, hard_sweeps=61), solver=object())
+    errors = [st.step().time_error for _ in range(40)]
+    assert errors[-1] == pytest.approx(ERROR_TARGET, rel=1e-6)
+    assert model.s * st.dt == pytest.approx(2 * ERROR_TARGET * 0.1, rel=1e-6)
+    assert st.stats.rejected == 0
+
+
+def test_a_step_whose_time_error_is_certain_to_fail_is_rejected_before_converging():
+    """After each sweep the Newton updates still to come are bounded by the last update
+    (twice it, contracting by 1/2); a step whose error exceeds 1 even then is rejected at
+    once, and its retry, at the step the error model predicts, is accepted."""
+    from cavities.stepper import StepperOptions
+    model = _Growing()
+    st = Stepper(model, StepperOptions(time_rtol=0.1, time_atol=1e-20, dt0=1e-4, tol=1e-14, max_sweeps=60),
+                 solver=object())
+    st.step()
+    st.dt = 3e-3  # s dt = 0.3: error about 1.5
+    sweeps = st.stats.sweeps
+    info = st.step()
+    assert st.stats.reasons == {"time error # > # (after # sweeps)": 1}
+    assert st.stats.sweeps - sweeps < 20 + 10  # the converged attempt alone takes ~ 40 sweeps
+    assert info.time_error < 1.0 and info.dt < 3e-3

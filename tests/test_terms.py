@@ -166,6 +166,27 @@ def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
         np.testing.assert_array_equal(states[1][k], states[0][k])
 
 
+def test_offset_matrix_classes_are_made_once(monkeypatch):
+    """The coupled build asks for one offset matrix class per block and sweep; FiPy defines
+    a new class each time, terms._CoupledTerm keeps them (the sweeps are FiPy's bit for bit:
+    test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit)."""
+    from fipy.matrices import offsetSparseMatrix
+    from cavities import terms
+    sc, p, o, cells, _, _ = scenes.setup("formation", cells=40)
+    model = sc.build(sc, sc.domain(cells, o), p, o)
+    assert type(model.equation) is terms._CoupledTerm
+    model.update_old()
+    model.sweep(1e-6, default_solver())
+    made = []
+    monkeypatch.setattr(offsetSparseMatrix, "OffsetSparseMatrix",
+                        lambda *a, **k: made.append(a) or pytest.fail("a new offset matrix class"))
+    asked = []
+    kept = terms._CoupledTerm._offsetMatrix
+    monkeypatch.setattr(terms._CoupledTerm, "_offsetMatrix", lambda *a, **k: asked.append(1) or kept(*a, **k))
+    model.sweep(1e-6, default_solver())
+    assert not made and len(asked) == 1 + 5 + 5 * 5  # the whole, per equation, per block
+
+
 def test_fipy_overhead_fixes_give_fipys_values():
     """terms._make_value and terms._global_to_local_value (installed on FiPy 4.0's Variable
     and MeshVariable) return what FiPy's own functions return, type and bits."""
