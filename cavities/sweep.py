@@ -336,9 +336,11 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
                 res = _failure_result(case, info["message"])
             computed[case.name] = res
             done += 1
-            elapsed = time.perf_counter() - t0
-            eta = elapsed / done * (len(todo) - done)
             wall = res.meta.get("wall_time")
+            if done == 1:  # on a shared pool this sweep's cases may have waited for another's:
+                started = max(t0, time.perf_counter() - (wall or 0.0))  # rate from its first start
+            elapsed = time.perf_counter() - t0
+            eta = (time.perf_counter() - started) / done * (len(todo) - done)
             say(f"sweep: [{len(found) + done}/{len(cases)}] {case.name}: {res.meta.get('status')}"
                 + (f" in {wall:.1f} s" if wall is not None else "")
                 + (f", worker {rss[case.name]:.0f} MiB" if case.name in rss else "")

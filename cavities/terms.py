@@ -583,11 +583,42 @@ class _NumpyCellTerm:
     most of the rest of a 1D sweep.  The arithmetic here is FiPy's, on arrays:
     b += old coeff_old / dt + coeff_b, diagonal coeff_new / dt + coeff_diag."""
 
+    def _calcCoeffVectors_(self, var, transientGeomCoeff=None, diffusionGeomCoeff=None):
+        """FiPy's ``CellTerm._calcCoeffVectors_`` (the four coefficient vectors, geometric
+        coefficient times weight, as operator variables), keeping the factors of each
+        product for :meth:`_coeff_values`."""
+        coeff = self._getGeomCoeff(var)
+        weight = self._getWeight(var, transientGeomCoeff, diffusionGeomCoeff)
+        old = coeff.old if hasattr(coeff, 'old') else coeff
+        factors = {'diagonal': (coeff, weight['diagonal']), 'old value': (old, weight['old value']),
+                   'b vector': (coeff, weight['b vector']), 'new value': (coeff, weight['new value'])}
+        self.coeffVectors = {key: a * w for key, (a, w) in factors.items()}
+        self._coeff_factors = {key: (a, w if isinstance(w, _Variable) else numerix.array(w))
+                               for key, (a, w) in factors.items()}
+
+    def _coeff_values(self, coeffVectors):
+        """The values of ``coeffVectors``: FiPy's products (a * w of the factors' values),
+        each factor evaluated once.  FiPy evaluates each product as an operator variable, and
+        the geometric coefficient, which FiPy never caches, once per product: about 0.15 ms
+        per term and sweep.  Anything but plain arrays is left to FiPy."""
+        factors = getattr(self, "_coeff_factors", None)
+        if not _numpy_face_builds or factors is None or coeffVectors is not self.coeffVectors:
+            return {key: np.asarray(value, dtype=float) for key, value in coeffVectors.items()}
+        values = {}
+        for a, w in factors.values():
+            for f in (a, w):
+                if id(f) not in values:
+                    values[id(f)] = f.value if isinstance(f, _Variable) else f
+        if not all(type(v) is _NDARRAY for v in values.values()):
+            return {key: np.asarray(value, dtype=float) for key, value in coeffVectors.items()}
+        return {key: np.asarray(values[id(a)] * values[id(w)], dtype=float) for key, (a, w) in factors.items()}
+
     def _buildMatrixNoInline_(self, L, oldArray, b, dt, coeffVectors):
         if oldArray.rank != 0:
             return super()._buildMatrixNoInline_(L, oldArray, b, dt, coeffVectors)
         n = oldArray.shape[-1]
-        c = {key: np.broadcast_to(np.asarray(value, dtype=float), (n,)) for key, value in coeffVectors.items()}
+        c = {key: v if v.shape == (n,) else np.broadcast_to(v, (n,))
+             for key, v in self._coeff_values(coeffVectors).items()}
         b += np.asarray(oldArray.value) * c["old value"] / dt
         b += c["b vector"]
         ids = np.arange(n)

@@ -166,6 +166,37 @@ def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
         np.testing.assert_array_equal(states[1][k], states[0][k])
 
 
+def test_cell_term_coefficients_are_fipys_products():
+    """terms._NumpyCellTerm evaluates each cell term's four coefficient vectors (geometric
+    coefficient times weight) from the factors' values: FiPy's products, bit for bit, without
+    evaluating FiPy's product variables (they stay stale through the sweeps)."""
+    from cavities import terms
+    sc, p, o, cells, _, _ = scenes.setup("formation", cells=40)
+    model = sc.build(sc, sc.domain(cells, o), p, o)
+    model.update_old()
+    for _ in range(2):
+        model.sweep(1e-6, default_solver())
+    stack, seen, cell_terms = [model.equation], set(), []
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, terms._NumpyCellTerm):
+            cell_terms.append(node)
+        stack.extend(getattr(node, "_uncoupledTerms", ()))
+        stack.extend(t for t in (getattr(node, "term", None), getattr(node, "other", None))
+                     if isinstance(t, fp.terms.term.Term))
+    assert len(cell_terms) >= 10 and all(t.coeffVectors is not None for t in cell_terms)
+    for t in cell_terms:
+        assert all(v.stale for v in t.coeffVectors.values()), type(t).__name__
+        ours = t._coeff_values(t.coeffVectors)
+        for key, v in t.coeffVectors.items():
+            fipys = np.asarray(v, dtype=float)
+            assert ours[key].dtype == fipys.dtype
+            np.testing.assert_array_equal(ours[key], fipys)
+
+
 def test_offset_matrix_classes_are_made_once(monkeypatch):
     """The coupled build asks for one offset matrix class per block and sweep; FiPy defines
     a new class each time, terms._CoupledTerm keeps them (the sweeps are FiPy's bit for bit:
