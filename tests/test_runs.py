@@ -274,7 +274,7 @@ def test_a_time_error_that_does_not_fall_with_dt_is_accepted_on_the_last_attempt
     assert info.dt == pytest.approx(1e-3 * 1.5 * shrink ** 5, rel=1e-6)
 
 
-class _Growing:
+class _Growing(_Relaxing):
     """A one-cell 'model' f' = s f, backward Euler; each sweep halves the distance to the
     step's solution (a Newton iteration that contracts by 1/2)."""
 
@@ -282,14 +282,6 @@ class _Growing:
 
     def __init__(self):
         self.f, self.old = np.array([1e-6]), np.array([1e-6])
-
-    def update_old(self): self.old = self.f.copy()
-    def set_time(self, t, dt=None): pass
-    def limited_fields(self): return ("f",)
-    def evolved_values(self): return {"f": self.f.copy()}
-    def get_state(self): return {"f": self.f.copy()}
-    def set_state(self, state, old=True): self.f = state["f"].copy()
-    def check_admissible(self): pass
 
     def sweep(self, dt, solver):
         self.f = self.f + 0.5 * (self.old / (1 - self.s * dt) - self.f)
