@@ -310,19 +310,19 @@ class Stepper:
             n_damped += bool(damped)
             new = m.evolved_values()
             change = max(float(np.max(np.abs(new[k] - prev[k]))) for k in new)
-            update = max(float(np.max(np.abs(new[k] - prev[k]))) for k in m.limited_fields())
-            prev = new
             self.stats.sweeps += 1
             if o.time_rtol is not None and guess is not None and sweep > 1 and not damped and not last:
                 # reject before convergence when the error is certain to exceed 1: the Newton
                 # updates still to come move the iterate by about this update (at most twice it
                 # while they contract by half), so bound the error from below by that much
+                update = max(float(np.max(np.abs(new[k] - prev[k]))) for k in m.limited_fields())
                 err = self._time_error(dt, start, new, guess)
                 lte, step_change = self._error_parts
                 w = dt / (dt + self._previous[1])
                 if lte - 2.0 * w * update > o.time_atol + o.time_rtol * (step_change + 2.0 * update):
                     self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
                     raise _NoConvergence(f"time error {err:.3g} > 1 (after {sweep} sweeps)")
+            prev = new
             # converged when this update, or the next one predicted from the
             # observed contraction (change/last_change), is below tol
             if not damped and (change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol)):

@@ -118,8 +118,9 @@ _numpy_face_builds = True  # False within fipys_own_builds()
 @contextlib.contextmanager
 def fipys_own_builds():
     """Within: FiPy's own face-term builds, ``_makeValue``, ``_globalToLocalValue``, face
-    gradients and offset matrix classes (the zero-constraint shortcut stays); for
-    comparisons (tests, benchmarks/sweep_cost.py)."""
+    gradients, cell-term coefficient values and offset matrix classes (the zero-constraint
+    shortcut and the numpy cell-term arithmetic stay); for comparisons (tests,
+    benchmarks/sweep_cost.py)."""
     global _numpy_face_builds
     _numpy_face_builds = False
     if hasattr(_Variable, "_fipy_make_value"):
