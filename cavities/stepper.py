@@ -285,6 +285,12 @@ class Stepper:
         b, c = ERROR_TARGET * o.time_rtol * change, ERROR_TARGET * o.time_atol
         return (b + math.sqrt(b * b + 4.0 * lte * c)) / (2.0 * lte)
 
+    def _reject_for_time_error(self, err, note=""):
+        """Set the retry's step factor from the last time error (at most 0.9, at least 0.2)
+        and reject the step."""
+        self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
+        raise _NoConvergence(f"time error {err:.3g} > 1{note}")
+
     def _attempt(self, dt, last=False):
         """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence.
         ``last``: the step's last allowed attempt, after a time-error rejection (see ``step``)."""
@@ -320,8 +326,7 @@ class Stepper:
                 lte, step_change = self._error_parts
                 w = dt / (dt + self._previous[1])
                 if lte - 2.0 * w * update > o.time_atol + o.time_rtol * (step_change + 2.0 * update):
-                    self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
-                    raise _NoConvergence(f"time error {err:.3g} > 1 (after {sweep} sweeps)")
+                    self._reject_for_time_error(err, f" (after {sweep} sweeps)")
             prev = new
             # converged when this update, or the next one predicted from the
             # observed contraction (change/last_change), is below tol
@@ -333,8 +338,7 @@ class Stepper:
                 if o.time_rtol is not None and guess is not None:
                     err = self._time_error(dt, start, new, guess)
                     if err > 1.0 and not (last and err <= LAST_ATTEMPT_TIME_ERROR):
-                        self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
-                        raise _NoConvergence(f"time error {err:.3g} > 1")
+                        self._reject_for_time_error(err)
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
             last_change = change
         # a damped update never counts as converged: say so, a tiny update is then not the issue

@@ -112,7 +112,7 @@ def _install_overhead_fixes():
 
 
 _install_overhead_fixes()
-_numpy_face_builds = True  # False within fipys_own_builds()
+_numpy_builds = True  # False within fipys_own_builds()
 
 
 @contextlib.contextmanager
@@ -121,8 +121,8 @@ def fipys_own_builds():
     gradients, cell-term coefficient values and offset matrix classes (the zero-constraint
     shortcut and the numpy cell-term arithmetic stay); for comparisons (tests,
     benchmarks/sweep_cost.py)."""
-    global _numpy_face_builds
-    _numpy_face_builds = False
+    global _numpy_builds
+    _numpy_builds = False
     if hasattr(_Variable, "_fipy_make_value"):
         _Variable._makeValue = _Variable._fipy_make_value
         _MeshVariable._globalToLocalValue = _MeshVariable._fipy_global_to_local_value
@@ -130,7 +130,7 @@ def fipys_own_builds():
     try:
         yield
     finally:
-        _numpy_face_builds = True
+        _numpy_builds = True
         _install_overhead_fixes()
 
 
@@ -196,7 +196,7 @@ def _face_values(coeff, mesh, rank):
     plain face field (or a scalar, for rank 0) that the numpy builds below can take.  A
     value with physical units is left to FiPy, which puts its number in the coefficient's
     own unit into the matrix (numpy would take it in SI units)."""
-    if not _numpy_face_builds:
+    if not _numpy_builds:
         return None
     if isinstance(coeff, fp.FaceVariable):
         if coeff.rank != rank or coeff.mesh is not mesh:
@@ -603,7 +603,7 @@ class _NumpyCellTerm:
         the geometric coefficient, which FiPy never caches, once per product: about 0.15 ms
         per term and sweep.  Anything but plain arrays is left to FiPy."""
         factors = getattr(self, "_coeff_factors", None)
-        if not _numpy_face_builds or factors is None or coeffVectors is not self.coeffVectors:
+        if not _numpy_builds or factors is None or coeffVectors is not self.coeffVectors:
             return {key: np.asarray(value, dtype=float) for key, value in coeffVectors.items()}
         values = {}
         for a, w in factors.values():
@@ -646,7 +646,7 @@ class _CoupledTerm(_CoupledBinaryTerm):
     model, about 7 % of it).  The class depends only on its arguments, so it is kept."""
 
     def _offsetMatrix(self, SparseMatrix, equationIndex=0, varIndex=0):
-        if not _numpy_face_builds:  # within fipys_own_builds()
+        if not _numpy_builds:  # within fipys_own_builds()
             return super()._offsetMatrix(SparseMatrix, equationIndex, varIndex)
         key = (SparseMatrix, len(self._vars), len(self._uncoupledTerms), equationIndex, varIndex)
         if key not in _OFFSET_MATRIX_CLASSES:
