@@ -77,7 +77,8 @@ def load_data(folder):
 def _matches(meta, case):
     """A cached run is reused when its status is a finished one and its preset, parameters
     and scene options (all of them, defaults included), resolution, end time and output
-    times are what ``case`` resolves to now: a changed default is recomputed, not silently
+    times are what ``case`` resolves to now, made by the scene's current discretisation
+    (``Scene.discretisation``): a changed default is recomputed, not silently
     reused, and a run found under another case's name must agree in every parameter, not
     only in those the case sets.  A parameter or option the cached run does not list is one
     added later, whose default keeps the old behaviour."""
@@ -88,6 +89,7 @@ def _matches(meta, case):
                                                           case.cells, case.t_end, case.times)
     params, opts = meta.get("parameters", {}), meta.get("options", {})
     return (meta.get("preset") == (case.preset or scene.preset)
+            and meta.get("discretisation") == scene.discretisation
             and meta.get("cells") == cells and meta.get("t_end") == t_end
             and meta.get("times") == list(times)
             and all(params.get(k, v) == v for k, v in _jsonable(resolved.as_dict()).items())

@@ -3,20 +3,24 @@
 Each fourth-order Cahn-Hilliard-type equation is split into an evolution
 equation for a volume fraction and an equation for its chemical potential; the
 pairs (and the damage equation, where there is a solid) are coupled with ``&``
-and swept together.  Every nonlinearity is Newton-linearised about the current
-iterate: the homogeneous potentials through :class:`~cavities.terms.NewtonSourceTerm`,
-the mobilities through :class:`~cavities.terms.NewtonMobilityFlux`.  The
-capillary (gradient) terms through :class:`~cavities.terms.CapillaryPotential`.
+and swept together.  Every model is the gradient flow of its free energy
+(:class:`GradientEnergy` plus the local energies of :mod:`cavities.physics`): the
+potentials are the exact derivatives of the discrete energy (local part plus
+DiffusionTerm Laplacians), the face mobilities are positive semi-definite, so the
+discrete energy (``Model.energy``) can only fall, up to the time discretisation.
+Every nonlinearity is Newton-linearised about the current iterate: the local
+potentials through :class:`~cavities.terms.NewtonSourceTerm`, the mobilities
+through :class:`~cavities.terms.NewtonFlux`.
 
 A model creates only the variables its scene needs:
 
 ==================  ==========================  ============================
 model               unknowns                    thesis
 ==================  ==========================  ============================
-GasLiquidModel      phi_g, mu_g                 (2.46)-(2.47)
-LiquidSolidModel    phi, mu_l, d                (2.38), (2.48)-(2.49)
+GasLiquidModel      phi_g, mu_x                 (2.46)-(2.47)
+LiquidSolidModel    phi, mu_p, d                (2.38), (2.48)-(2.49)
 RigidModel          S_g, mu                     (2.54)-(2.56)
-ThreePhaseModel     phi_g, phi, mu_g, mu_l, d   (2.36)-(2.45); on a piston-mapped
+ThreePhaseModel     phi_g, phi, mu_x, mu_p, d   (2.36)-(2.45); on a piston-mapped
                                                 domain (4.8)-(4.9), (4.1)-(4.5)
 ==================  ==========================  ============================
 
@@ -34,8 +38,8 @@ import fipy as fp
 
 from . import physics
 from .parameters import ParameterError
-from .terms import (CapillaryPotential, CellCoefficient, DiffusionTerm, GradientPotentials, NewtonFlux,
-                    NewtonMobilityFlux, NewtonSourceTerm, couple, face_variable)
+from .terms import (CellCoefficient, DiffusionTerm, NewtonFlux, NewtonMobilityFlux, NewtonSourceTerm, couple,
+                    face_divergence, face_variable)
 
 
 class InadmissibleState(RuntimeError):
@@ -79,14 +83,6 @@ class Model:
 
     def coefficient(self, value=0.0):
         return CellCoefficient(mesh=self.mesh, value=value)
-
-    def capillary(self, phi, Gamma, source=None):
-        """-Gamma[(1-phi) lap phi + |grad phi|^2/2], Newton-linearised (CapillaryPotential);
-        ``source``: the coefficient of the equation's NewtonSourceTerm in phi, shared."""
-        cap = CapillaryPotential(phi, Gamma, newton=self.options.get("newton_capillary", True),
-                                 source=source)
-        self._fluxes.append(cap)
-        return cap.term
 
     def mobility_flux(self, phi, mu, mobility, scale=1.0, advection=None):
         """div(M(phi) grad mu - a phi), Newton-linearised (see NewtonMobilityFlux)."""
@@ -162,6 +158,10 @@ class Model:
         """Domain integrals of the conserved quantities."""
         raise NotImplementedError
 
+    def energy(self) -> float:
+        """The discrete free energy of the current state (the one the potentials derive from)."""
+        raise NotImplementedError
+
 
 def _mu_equation(mu, homogeneous, capillary):
     """mu = h(x*) + sum_j dh/dx_j (x_j - x_j*) + capillary terms, as FiPy terms.
@@ -206,11 +206,15 @@ class DamageEquation:
 
 
 class GasLiquidModel(Model):
-    """Gas-liquid phase separation without solid (thesis (2.46)-(2.47)).
+    """Gas-liquid phase separation without solid (thesis (2.46)-(2.47)), as the gradient flow
+    of the mixing and interfacial energy psi(phi_g) + (Gamma/2)|grad phi_g|^2 (2.20), (2.25)
+    with phi = 1:
 
-    dphi_g/dt = Mr d/dx[phi_g d mu_g/dx],
-    mu_g = log phi_g + chi_gl (1-phi_g)^2 - Gamma[(1/2)|grad phi_g|^2 + (1-phi_g) lap phi_g],
-    written as (1-phi) lap phi = div((1-phi) grad phi) + |grad phi|^2.
+    dphi_g/dt = Mr div[phi_g (1-phi_g) grad mu_x],   mu_x = dpsi/dphi_g - Gamma lap phi_g,
+
+    (2.46)-(2.47) rewritten: grad mu_g = (1 - phi_g) grad mu_x for the printed
+    mu_g = log phi_g + chi_gl (1-phi_g)^2 - Gamma[(1/2)|grad phi_g|^2 + (1-phi_g) lap phi_g].
+    mu_x is exactly the derivative of the discrete energy (:meth:`energy`).
     """
 
     evolved = ("phi_g",)
@@ -220,25 +224,35 @@ class GasLiquidModel(Model):
         super().__init__(domain, params, options)
         p = params
         phi = self.cell_variable("phi_g", phi_g0)
-        mu = self.cell_variable("mu_g", 0.0, old=False)
+        mu = self.cell_variable("mu_x", 0.0, old=False)
+        self.phi_g, self.mu_x = phi, mu
         self.h_phi, self.h_const = self.coefficient(), self.coefficient()
-        Mr = p.Mr
+        self.gradient_energy = GradientEnergy(self.mesh, p, {("phi_g", "phi_g"): p.Gamma})
+        laplacian = self.gradient_energy.laplacian_terms({"phi_g": phi}, {"phi_g": mu})[mu]
         evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
-            phi, mu, lambda f: (f, np.ones_like(f)), scale=Mr)
-        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), self.capillary(phi, p.Gamma, source=self.h_phi))
+            phi, mu, lambda f: (f * (1 - f), 1 - 2 * f), scale=p.Mr)
+        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), laplacian)
         self.equation = couple(evolution, potential, variables=(phi, mu),
                                sparse=self.options.get("sparse_assembly", True))
-        self.phi_g, self.mu_g = phi, mu
-        self._start(mu)
+        self.update_coefficients()
+        mu.setValue(self.potentials()["mu_x"])
 
-    def _homogeneous(self):
-        return physics.gas_liquid_potential(np.asarray(self.phi_g.value), self.params)
+    def _local(self):
+        return physics.mixing_energy_derivatives(np.asarray(self.phi_g.value), 1.0, self.params)
+
+    def potentials(self):
+        """mu_x of the current field, the derivative of :meth:`energy` per cell volume."""
+        return {"mu_x": self._local()["a"] + self.gradient_energy.laplacians({"phi_g": self.phi_g})["phi_g"]}
 
     def _update_homogeneous(self):
-        phi = np.asarray(self.phi_g.value)
-        h, dh = self._homogeneous()
-        self.h_phi.setValue(dh)
-        self.h_const.setValue(h - dh * phi)
+        e = self._local()
+        self.h_phi.setValue(e["aa"])
+        self.h_const.setValue(e["a"] - e["aa"] * np.asarray(self.phi_g.value))
+
+    def energy(self):
+        a = np.asarray(self.phi_g.value)
+        local = float(np.sum(self.gradient_energy.volumes * physics.mixing_energy(a, 1.0, self.params)))
+        return local + self.gradient_energy.energy({"phi_g": a})
 
     def fields(self):
         return {"phi_g": np.array(self.phi_g.value)}
@@ -248,13 +262,16 @@ class GasLiquidModel(Model):
 
 
 class LiquidSolidModel(Model):
-    """Fluid-driven deformation of a saturated packing (thesis (2.38), (2.48)-(2.49)).
+    """Fluid-driven deformation of a saturated packing (thesis (2.38), (2.48)-(2.49)), as the
+    gradient flow of m phi log phi + (g(d) W^+ + W^-)/J + kappa_c (d^2/4 + L_d d_X^2)/J +
+    (Gamma_2/2)|grad phi|^2 (no gas), with the through-flow Q0:
 
-    dphi/dt + Q0 dphi/dx = d/dx[(1-phi) phi d mu/dx],   mu = sigma'_xx(phi, d) + Psi,
-    Psi = m Pi_l(phi) - Gamma_2 [(1-phi) lap phi + (1/2)|grad phi|^2],
-    4(1-Theta)(1-d)W^+ + 4 kappa_c L_d d_XX = kappa_c d,   d_XX = J d/dx(J dd/dx).
+    dphi/dt + Q0 dphi/dx = d/dx[phi (1-phi)^2 d mu_p/dx],   mu_p = de/dphi - Gamma_2 lap phi,
+    4(1-Theta)(1-d)W^+ + 4 kappa_c L_d d_XX = kappa_c d,   d_XX = J d/dx(J dd/dx),
 
-    ``m`` is the scene option ``mixing`` (1 in the printed (2.49)); see
+    (2.48)-(2.49) rewritten: grad mu = (1 - phi) grad mu_p for the printed
+    mu = sigma'_xx + m Pi_l - Gamma_2 [(1-phi) lap phi + (1/2)|grad phi|^2] (where d solves
+    the damage equation).  ``m`` is the scene option ``mixing`` (1 in the printed (2.49)); see
     ``docs/thesis-errata.md`` for why Fig 2.5 needs m = 0.  Boundaries: the liquid
     flux relative to the solid is Q0 at both ends, so the porosity flux is Q0 in
     at the left and Q0 out at the right and no solid crosses (2.53).
@@ -269,10 +286,12 @@ class LiquidSolidModel(Model):
         p = params
         self.mixing = float(options.get("mixing", 1.0))
         phi = self.cell_variable("phi", phi_init)
-        mu = self.cell_variable("mu_l", 0.0, old=False)
+        mu = self.cell_variable("mu_p", 0.0, old=False)
         d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
         d = self.cell_variable("d", d0)
-        self.phi, self.mu, self.d = phi, mu, d
+        self.phi, self.mu_p, self.d = phi, mu, d
+        self.gradient_energy = GradientEnergy(self.mesh, p, {("phi", "phi"): p.Gamma2}, damage=True)
+        laplacian = self.gradient_energy.laplacian_terms({"phi": phi}, {"phi": mu})[mu]
         # potential equation coefficients
         self.h_phi, self.h_d, self.h_const = self.coefficient(), self.coefficient(), self.coefficient()
         self.damage = DamageEquation(self, phi, d)
@@ -281,30 +300,44 @@ class LiquidSolidModel(Model):
         # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
         inflow = -Q0 * (domain.boundary_weights("left") + domain.boundary_weights("right"))
         evolution = (fp.TransientTerm(var=phi)
-                     == self.mobility_flux(phi, mu, lambda f: (f * (1 - f), 1 - 2 * f),
+                     == self.mobility_flux(phi, mu, lambda f: (f * (1 - f) ** 2, (1 - f) * (1 - 3 * f)),
                                            advection=domain.flow_velocity(Q0))
                      + self.coefficient(inflow))
-        potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const),
-                                 self.capillary(phi, p.Gamma2, source=self.h_phi))
+        potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const), laplacian)
         self.equation = couple(evolution, potential, self.damage.equation, variables=(phi, mu, d),
                                sparse=self.options.get("sparse_assembly", True))
-        self._start(mu)
+        self.update_coefficients()
+        mu.setValue(self.potentials()["mu_p"])
 
-    def _homogeneous(self):
-        """h(phi, d) = sigma'_xx + m Pi_l and its partial derivatives."""
+    def potentials(self):
+        """mu_p of the current fields, the derivative of :meth:`energy` per cell volume."""
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        return {"mu_p": (self._local()["b"] + self.gradient_energy.laplacians({"phi": self.phi})["phi"]
+                         + self.gradient_energy.damage_porosity_source(phi, d))}
+
+    def _local(self):
+        """Derivatives of e(phi, d) = m phi log phi + mechanical energy."""
         p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
-        s = physics.effective_stress(phi, d, p)
-        ds_dphi, ds_dd = physics.effective_stress_derivatives(phi, d, p)
-        Pi, dPi = physics.liquid_solid_potential(phi, p)
-        return s + self.mixing * Pi, ds_dphi + self.mixing * dPi, ds_dd
+        mix = physics.mixing_energy_derivatives(np.zeros_like(phi), phi, p)
+        out = physics.mechanical_energy_derivatives(phi, d, p)
+        out["b"] = out["b"] + self.mixing * mix["b"]
+        out["bb"] = out["bb"] + self.mixing * mix["bb"]
+        return out
 
     def _update_homogeneous(self):
         phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        h, h_phi, h_d = self._homogeneous()
-        self.h_phi.setValue(h_phi)
-        self.h_d.setValue(h_d)
-        self.h_const.setValue(h - h_phi * phi - h_d * d)
+        e = self._local()
+        h = e["b"] + self.gradient_energy.damage_porosity_source(phi, d)
+        self.h_phi.setValue(e["bb"])
+        self.h_d.setValue(e["bd"])
+        self.h_const.setValue(h - e["bb"] * phi - e["bd"] * d)
         self.damage.update()
+
+    def energy(self):
+        p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
+        e = self.mixing * physics.mixing_energy(np.zeros_like(phi), phi, p) + physics.mechanical_energy(phi, d, p)
+        return (float(np.sum(self.gradient_energy.volumes * e))
+                + self.gradient_energy.energy({"phi": phi, "d": d}))
 
     def fields(self):
         phi, d = np.array(self.phi.value), np.array(self.d.value)
@@ -345,6 +378,7 @@ class RigidModel(Model):
                                            advection=domain.flow_velocity(speed)))
         capillary = -DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
         potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
+        self.gradient_energy = GradientEnergy(self.mesh, p, {("S_g", "S_g"): (p.Mr + 1.0) * self.Gamma_prime})
         self.equation = couple(evolution, potential, variables=(S, mu),
                                sparse=self.options.get("sparse_assembly", True))
         self._start(mu)
@@ -359,6 +393,14 @@ class RigidModel(Model):
         self.h_S.setValue(dh)
         self.h_const.setValue(h - dh * np.asarray(self.S.value))
 
+    def energy(self):
+        """The energy whose derivative mu is (:func:`~cavities.physics.rigid_energy`) with the
+        interfacial part (Mr + 1) Gamma'/2 |grad S|^2: a Lyapunov function of the run when
+        Q0 = 0 (the imposed flow does work otherwise)."""
+        S = np.asarray(self.S.value)
+        local = physics.rigid_energy(S, self.chi_prime, self.params.Mr)
+        return float(np.sum(self.gradient_energy.volumes * local)) + self.gradient_energy.energy({"S_g": S})
+
     def fields(self):
         return {"S_g": np.array(self.S.value)}
 
@@ -367,39 +409,126 @@ class RigidModel(Model):
 
 
 def _three_phase_mobilities(Mr):
-    """Face mobilities of (2.36)-(2.37) and their derivatives in (phi_g, phi):
-    gas flux Mr(1-phi_g)phi_g grad mu_g - phi_g phi_l grad mu_l, porosity flux
-    Mr(1-phi)phi_g grad mu_g + (1-phi)phi_l grad mu_l."""
+    """Face mobilities of (2.36)-(2.37) in the potentials (mu_x, mu_p), with their derivatives
+    in (phi_g, phi): the rows (M11, M12) and (M12, M22) of
+    :func:`~cavities.physics.three_phase_mobility`."""
 
-    def gas(f):
-        a, b = f["phi_g"], f["phi"]
-        return [(Mr * (1 - a) * a, {"phi_g": Mr * (1 - 2 * a)}),
-                (-a * (b - a), {"phi_g": 2 * a - b, "phi": -a})]
+    def rows(f):
+        M = physics.three_phase_mobility(f["phi_g"], f["phi"], Mr)
+        pair = lambda k: (M[k][0], {"phi_g": M[k][1], "phi": M[k][2]})
+        return [pair("11"), pair("12")], [pair("12"), pair("22")]
 
-    def porosity(f):
-        a, b = f["phi_g"], f["phi"]
-        return [(Mr * (1 - b) * a, {"phi_g": Mr * (1 - b), "phi": -Mr * a}),
-                ((1 - b) * (b - a), {"phi_g": b - 1, "phi": 1 - 2 * b + a})]
+    return (lambda f: rows(f)[0]), (lambda f: rows(f)[1])
 
-    return gas, porosity
+
+class GradientEnergy:
+    """The gradient energies on a FiPy mesh, interfacial (2.25) and damage (2.23), written as
+    sums over interior faces of the two-point face gradients (the differences DiffusionTerm is
+    built from), so that the discrete Laplacians of the potential equations are exactly the
+    derivatives of this energy:
+
+        E_grad = s sum_f A_f d_f [(1/2) sum_ij K_ij Du_i Du_j + kappa_c L_d J(phi_f) (Dd)^2],
+        Du = (u_2 - u_1)/d_f,
+
+    ``K``: the symmetric interfacial matrix keyed by pairs of field names (each pair once);
+    ``damage``: whether the damage-gradient energy is part of it (fields "phi" and "d");
+    s = 1/L*^2 on a piston-mapped mesh (1 otherwise)."""
+
+    def __init__(self, mesh, params, K, damage=False):
+        from .terms import face_geometry
+        self.mesh, self.p, self.K, self.damage = mesh, params, dict(K), damage
+        self.g = face_geometry(mesh)
+        self.alpha = np.asarray(mesh._faceToCellDistanceRatio)[self.g.interior]
+        self.weights = self.g.areas * self.g.distances  # the face 'volumes' A_f d_f
+        self.volumes = np.asarray(mesh.cellVolumes)
+
+    def differences(self, values):
+        g = self.g
+        return (values[g.id2] - values[g.id1]) / g.distances
+
+    def face_values(self, values):
+        g = self.g
+        return values[g.id1] + self.alpha * (values[g.id2] - values[g.id1])
+
+    def energy(self, values, scale=1.0):
+        """E_grad of the fields ``values`` (numpy arrays by name)."""
+        D = {name: self.differences(v) for name, v in values.items()}
+        quad = sum((0.5 if i == j else 1.0) * c * D[i] * D[j] for (i, j), c in self.K.items())
+        if self.damage:
+            p = self.p
+            quad = quad + p.kappa_c * p.L_d * physics.jacobian(self.face_values(values["phi"]), p.phi0) * D["d"] ** 2
+        return scale * float(np.sum(self.weights * quad))
+
+    def damage_porosity_source(self, phi, d, scale=1.0):
+        """dE_grad/dphi_i / V_i of the damage-gradient part (through J(phi_f)): a cell array,
+        part of the porosity potential (tiny, kappa_c L_d; kept so that the potential is the
+        exact derivative of the energy)."""
+        p, g = self.p, self.g
+        w = (scale * self.weights * p.kappa_c * p.L_d
+             * physics.djacobian_dphi(self.face_values(phi), p.phi0) * self.differences(d) ** 2)
+        n = self.mesh.numberOfCells
+        out = (np.bincount(g.id1, w * (1.0 - self.alpha), minlength=n)
+               + np.bincount(g.id2, w * self.alpha, minlength=n))
+        return out / self.volumes
+
+    def laplacian_terms(self, variables, potentials):
+        """``{potential: -sum_j K_ij lap u_j}`` as DiffusionTerms, with ``potentials`` naming the
+        potential of each field (``{field: potential}``).  Their coefficients are face variables
+        holding -K s (a plain face field: a negated term's coefficient would be an operator
+        variable, which FiPy re-evaluates on every build); :meth:`set_scale` changes s."""
+        self.coefficients = {}
+        terms = {}
+        for (i, j), c in self.K.items():
+            face = self.coefficients[i, j] = face_variable(self.mesh, -c)
+            for mu_of, var in ((i, variables[j]), (j, variables[i])) if i != j else ((i, variables[j]),):
+                mu = potentials[mu_of]
+                term = DiffusionTerm(coeff=face, var=var)
+                terms[mu] = term if mu not in terms else terms[mu] + term
+        return terms
+
+    def set_scale(self, s):
+        for key, face in self.coefficients.items():
+            face.setValue(-s * self.K[key])
+
+    def laplacians(self, variables, scale=1.0):
+        """``{field: -sum_j K_ij lap u_j}`` of the current values, from numpy (for the initial
+        potentials)."""
+        div = face_divergence(self.mesh)
+        lap = {name: div(np.asarray(var.faceGrad)) for name, var in variables.items()}
+        out = {name: 0.0 for name in variables}
+        for (i, j), c in self.K.items():
+            out[i] = out[i] - scale * c * lap[j]
+            if i != j:
+                out[j] = out[j] - scale * c * lap[i]
+        return out
 
 
 class ThreePhaseModel(Model):
-    """The full gas-liquid-solid model (thesis (2.36)-(2.45)), periodic or bounded.
+    """The full gas-liquid-solid model (thesis (2.36)-(2.45)), periodic or bounded, as the
+    gradient flow of the free energy (2.17) that it is (docs/numerics.md):
 
-    dphi_g/dt = d/dx[Mr(1-phi_g)phi_g d mu_g/dx - phi_g phi_l d mu_l/dx]   (2.36)
-    dphi/dt   = d/dx[Mr(1-phi)phi_g d mu_g/dx + (1-phi)phi_l d mu_l/dx]    (2.37)
-    mu_alpha  = Pi_alpha + sigma'_xx + K_xx + gradient part of Psi_alpha    (2.39)-(2.45)
-    and the damage equation (2.38) (:class:`DamageEquation`).  Q0 advects both
-    fractions.  Every gradient term is a bilinear form (physics.gradient_forms),
-    linearised exactly by :class:`~cavities.terms.GradientPotentials`.
+    dphi_g/dt = div(M11 grad mu_x + M12 grad mu_p)                              (2.36)
+    dphi/dt   = div(M12 grad mu_x + M22 grad mu_p)                              (2.37)
+    mu_x = de/dphi_g - K_aa lap phi_g - K_ab lap phi,   mu_p = de/dphi - K_ab lap phi_g - K_bb lap phi,
+
+    with e the local energy (:func:`~cavities.physics.bulk_energy`), K the interfacial matrix
+    (2.25) and M = P^T diag(Mr phi_g, phi_l) P (:func:`~cavities.physics.three_phase_mobility`).
+    This is (2.36)-(2.45) rewritten: the thesis's potentials satisfy grad mu_g = (1 - phi_g)
+    grad mu_x + (1 - phi) grad mu_p and grad mu_l = -phi_g grad mu_x + (1 - phi) grad mu_p
+    (Pi_alpha, sigma'_xx and K_xx included), so the fluxes are the thesis's.  Discretised this
+    way, mu_x and mu_p are exactly the derivatives of the discrete energy (:meth:`energy`) and
+    the face mobility is positive semi-definite, so the discrete energy cannot rise except by
+    the time discretisation; the earlier discretisation of K_xx had neither property and held
+    solid inside the Fig 3.1 cavities in a spurious steady state.  The damage equation (2.38)
+    (:class:`DamageEquation`) is the stationarity of the same energy in d.  Q0 advects both
+    fractions.
 
     On a :class:`~cavities.domains.PistonMapped1D` (thesis §4.1.1) the same equations
     are solved in the mapped frame (4.8)-(4.9), with L* = 1 - delta and r the piston
     speed over the step (docs/collapse.md):
 
     * every x-derivative is d/dx*/L*: the fluxes d/dx[M dmu/dx] -> (1/L*^2), the
-      gradient parts of mu (second derivatives) -> (1/L*^2), the damage d_XX -> (1/L*^2);
+      Laplacians of the potentials -> (1/L*^2), the damage d_XX -> (1/L*^2);
     * the mapping advection (1 - x*) r/L* dh/dx* = -div(u h) + (r/L*) h_old, with
       u = -(1 - x*) r/L* (:meth:`~cavities.domains.PistonMapped1D.mapping_velocity`),
       in the convection term the Newton flux already has; h_old makes the discrete
@@ -424,19 +553,19 @@ class ThreePhaseModel(Model):
                                  "domain (the right wall fixes q = 0, §4.1.1)")
         phi_g = self.cell_variable("phi_g", phi_g_init)
         phi = self.cell_variable("phi", phi_init)
-        mu_g = self.cell_variable("mu_g", 0.0, old=False)
-        mu_l = self.cell_variable("mu_l", 0.0, old=False)
+        mu_x = self.cell_variable("mu_x", 0.0, old=False)
+        mu_p = self.cell_variable("mu_p", 0.0, old=False)
         d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
         d = self.cell_variable("d", d0)
-        self.phi_g, self.phi, self.mu_g, self.mu_l, self.d = phi_g, phi, mu_g, mu_l, d
+        self.phi_g, self.phi, self.mu_x, self.mu_p, self.d = phi_g, phi, mu_x, mu_p, d
         unknowns = {"phi_g": phi_g, "phi": phi}
-        # Newton coefficients of the homogeneous potentials, per potential and unknown
-        self.h = {mu: {v: self.coefficient() for v in ("phi_g", "phi", "d")} for mu in ("mu_g", "mu_l")}
-        self.h_const = {mu: self.coefficient() for mu in ("mu_g", "mu_l")}
-        gradients = GradientPotentials(unknowns, physics.gradient_forms(p),
-                                       {mu: {v: self.h[mu][v] for v in unknowns} for mu in self.h})
-        self._fluxes.append(gradients)
-        self.gradients = gradients
+        self.gradient_energy = GradientEnergy(self.mesh, p, physics.interface_matrix(p), damage=True)
+        self.scale = 1.0  # 1/L*^2 of the gradient terms on a piston-mapped mesh
+        # Newton coefficients of the local potentials de/dphi_g, de/dphi, per unknown
+        self.h = {"mu_x": {v: self.coefficient() for v in ("phi_g", "phi")},  # de/dphi_g has no d
+                  "mu_p": {v: self.coefficient() for v in ("phi_g", "phi", "d")}}
+        self.h_const = {mu: self.coefficient() for mu in ("mu_x", "mu_p")}
+        laplacians = self.gradient_energy.laplacian_terms(unknowns, {"phi_g": mu_x, "phi": mu_p})
         gas, porosity = _three_phase_mobilities(p.Mr)
         advect = domain.flow_velocity(p.Q0) if p.Q0 else None
         if self.mapped:  # the mapping velocity, set each step, shares the flux's convection term
@@ -444,7 +573,7 @@ class ThreePhaseModel(Model):
         terms = []
         self.flux = {}
         for var, mobility in ((phi_g, gas), (phi, porosity)):
-            flux = NewtonFlux(unknowns, [mu_g, mu_l], mobility,
+            flux = NewtonFlux(unknowns, [mu_x, mu_p], mobility,
                               newton=self.options.get("newton_mobility", True),
                               advection=None if advect is None else (var.name, advect))
             self._fluxes.append(flux)
@@ -455,26 +584,37 @@ class ThreePhaseModel(Model):
             terms.append(fp.TransientTerm(var=var) == rhs)
         variables = {"phi_g": phi_g, "phi": phi, "d": d}
         potentials = []
-        for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
-            newton = [(self.h[name][v], variables[v]) for v in ("phi_g", "phi", "d")]
-            potentials.append(_mu_equation(mu, (newton, self.h_const[name]), gradients.terms[name]))
+        for name, mu in (("mu_x", mu_x), ("mu_p", mu_p)):
+            newton = [(c, variables[v]) for v, c in self.h[name].items()]
+            potentials.append(_mu_equation(mu, (newton, self.h_const[name]), laplacians[mu]))
         self.damage = DamageEquation(self, phi, d)
         self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,
-                               variables=(phi_g, phi, mu_g, mu_l, d),
+                               variables=(phi_g, phi, mu_x, mu_p, d),
                                sparse=self.options.get("sparse_assembly", True))
         self.update_coefficients()
-        for name, mu in (("mu_g", mu_g), ("mu_l", mu_l)):
-            mu.setValue(self._homogeneous()[name][0] + gradients.values[name])
+        for name, value in self.potentials().items():
+            self.variables[name].setValue(value)
 
-    def _homogeneous(self):
-        """{mu: (h, dh/dphi_g, dh/dphi, dh/dd)} with h = Pi_alpha + sigma'_xx (2.40)-(2.41)."""
-        p = self.params
+    def _local_potentials(self):
+        """(de/dphi_g, de/dphi) and their partial derivatives at the current state."""
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
-        Pi_g, Pi_l = physics.interaction_potentials(a, b, p)
-        (gg, gf), (lg, lf) = physics.interaction_potential_derivatives(a, b, p)
-        s = physics.effective_stress(b, d, p)
-        s_phi, s_d = physics.effective_stress_derivatives(b, d, p)
-        return {"mu_g": (Pi_g + s, gg, gf + s_phi, s_d), "mu_l": (Pi_l + s, lg, lf + s_phi, s_d)}
+        return physics.bulk_energy_derivatives(a, b, d, self.params)
+
+    def potentials(self):
+        """mu_x and mu_p of the current fields (the discrete derivatives of :meth:`energy`
+        per cell volume), evaluated directly."""
+        b, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        e = self._local_potentials()
+        lap = self.gradient_energy.laplacians({"phi_g": self.phi_g, "phi": self.phi}, self.scale)
+        return {"mu_x": e["a"] + lap["phi_g"],
+                "mu_p": e["b"] + lap["phi"] + self.gradient_energy.damage_porosity_source(b, d, self.scale)}
+
+    def energy(self):
+        """The discrete free energy (2.17) of the current state, physical total (L* times the
+        mapped integral on a piston-mapped mesh): the energy whose derivatives mu_x, mu_p are."""
+        a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
+        local = float(np.sum(self.gradient_energy.volumes * physics.bulk_energy(a, b, d, self.params)))
+        return self.factors.L * (local + self.gradient_energy.energy({"phi_g": a, "phi": b, "d": d}, self.scale))
 
     # -- piston-mapped domain (§4.1.1) ----------------------------------------------
     def _piston_terms(self, var):
@@ -506,7 +646,9 @@ class ThreePhaseModel(Model):
         for flux in self.flux.values():
             flux.scale = s
         self.damage.scale = s
-        self.gradients.scale = s
+        if s != self.scale:
+            self.scale = s
+            self.gradient_energy.set_scale(s)
         u = self.domain.mapping_velocity(L, r)
         for name, flux in self.flux.items():
             flux.advection = u
@@ -526,11 +668,15 @@ class ThreePhaseModel(Model):
         if self.mapped:
             self._update_mapping()
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
-        for name, (h, h_g, h_f, h_d) in self._homogeneous().items():
+        e = self._local_potentials()
+        extra = self.gradient_energy.damage_porosity_source(b, d, self.scale)
+        rows = {"mu_x": (e["a"], e["aa"], e["ab"], 0.0), "mu_p": (e["b"] + extra, e["ab"], e["bb"], e["bd"])}
+        for name, (h, h_g, h_f, h_d) in rows.items():
             c = self.h[name]
             c["phi_g"].setValue(h_g)
             c["phi"].setValue(h_f)
-            c["d"].setValue(h_d)
+            if "d" in c:
+                c["d"].setValue(h_d)
             self.h_const[name].setValue(h - h_g * a - h_f * b - h_d * d)
         self.damage.update()
 

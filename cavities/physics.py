@@ -189,6 +189,13 @@ def rigid_mixing_energy(S, chi_prime):
     return _xlogx(S) + _xlogx(1.0 - S) + chi_prime * S * (1.0 - S)
 
 
+def rigid_energy(S, chi_prime, Mr):
+    """Mr S log S + (1-S) log(1-S) + chi'(Mr S - (Mr+1) S^2/2): the local energy whose
+    derivative is Mr mu_g - mu_l of (2.55)-(2.56) (up to a constant), the potential of the
+    rigid model; for Mr = 1 it is the regular solution :func:`rigid_mixing_energy`."""
+    return Mr * _xlogx(S) + _xlogx(1.0 - S) + chi_prime * (Mr * S - 0.5 * (Mr + 1.0) * S**2)
+
+
 def rigid_potentials(S, chi_prime):
     """Homogeneous parts of the gas and liquid potentials in (2.55)-(2.56) and
     their derivatives in S: ``(mu_g, mu_l, dmu_g/dS, dmu_l/dS)``."""
@@ -255,8 +262,8 @@ def gradient_forms(p):
 
     with f in {"1", "phi_g", "phi"} and g in {"phi_g", "phi"}.  Returns
     ``{"mu_g": (L, B), "mu_l": (L, B)}`` of dicts keyed by (f, g).  The FiPy term
-    :class:`cavities.terms.GradientPotential` discretises exactly these forms; the
-    continuum values agree with :func:`capillary_potential_gradients` +
+    the linear stability analysis linearises them (the models use the equivalent
+    gradient-flow form, :func:`interface_matrix`); the continuum values agree with :func:`capillary_potential_gradients` +
     :func:`korteweg_xx` (tested)."""
     G1, G2, G3 = p.Gamma1, p.Gamma2, p.Gamma3
     # K_xx (2.45) as ("lap"|"grad", coefficient, f, g) in the fractions
@@ -284,7 +291,7 @@ def gradient_forms(p):
 
 def evaluate_gradient_form(form, values, first, second):
     """A form of :func:`gradient_forms` from the unknowns' values and derivatives
-    (dicts keyed by "phi_g", "phi"); the continuum counterpart of GradientPotential."""
+    (dicts keyed by "phi_g", "phi"): the gradient parts of the thesis's mu_g, mu_l."""
     L, B = form
     vals = dict(values, **{"1": 1.0})
     return (sum(c * vals[f] * second[g] for (f, g), c in L.items())
@@ -303,3 +310,98 @@ def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, p):
     interface = 0.5 * (p.Gamma1 * dphi_g**2 + p.Gamma2 * dphi_l**2 + p.Gamma3 * dphi_g * dphi_l)
     return {"mixing": mixing_energy(phi_g, phi, p), "elastic": elastic, "damage": damage,
             "interface": interface}
+
+
+# ---------------------------------------------------------------------------
+# The free energy as the models discretise it: a gradient flow in (phi_g, phi)
+# ---------------------------------------------------------------------------
+#
+# F = int e(phi_g, phi, d) + (1/2) grad u . K grad u dx  (per unit current volume, u = (phi_g, phi)),
+# the energy (2.17) of free_energy_densities.  With mu_x = dF/dphi_g (at fixed phi) and
+# mu_p = dF/dphi (at fixed phi_g), the thesis's potentials (2.39)-(2.45) satisfy
+#     grad mu_g = (1 - phi_g) grad mu_x + (1 - phi) grad mu_p,
+#     grad mu_l = -phi_g grad mu_x + (1 - phi) grad mu_p,
+# so the fluxes of (2.36)-(2.37) are div(M grad (mu_x, mu_p)) with the symmetric, positive
+# semi-definite mobility M = P^T diag(Mr phi_g, phi_l) P, P = [[1 - phi_g, 1 - phi], [-phi_g, 1 - phi]]
+# (docs/numerics.md).  The Korteweg stress (2.45) is what the gradient part of mu_p becomes.
+
+
+def mechanical_energy(phi, d, p):
+    """The elastic energy (g(d) W^+ + W^-)/J (2.22a) plus the local damage energy
+    kappa_c d^2 / (4 J) (2.23), per unit current volume."""
+    J = jacobian(phi, p.phi0)
+    g = np.where(J > 1.0, degradation(d, p.Theta), 1.0)
+    return (g * strain_energy(J, p.D, p.varsigma) + 0.25 * p.kappa_c * d**2) / J
+
+
+def mechanical_energy_derivatives(phi, d, p):
+    """``{"b", "bb", "bd"}``: d/dphi, d^2/dphi^2 and d^2/dphi dd of :func:`mechanical_energy`.
+    With s = 1 - phi, J = (1 - phi0)/s: d(W/J)/dphi = (J sigma'_0 - W)/(1 - phi0) and
+    d^2(W/J)/dphi^2 = J^3 dsigma'_0/dJ / (1 - phi0)^2 (the d-derivative, the damage equation
+    (2.38) without its gradient term, is left to :class:`~cavities.models.DamageEquation`)."""
+    s0 = 1.0 - p.phi0
+    J = jacobian(phi, p.phi0)
+    W, sig = strain_energy(J, p.D, p.varsigma), sigma0(J, p.D, p.varsigma)
+    tension = J > 1.0
+    g = np.where(tension, degradation(d, p.Theta), 1.0)
+    dg = np.where(tension, ddegradation(d, p.Theta), 0.0)
+    return {"b": (g * (J * sig - W) - 0.25 * p.kappa_c * d**2) / s0,
+            "bb": g * J**3 * dsigma0_dJ(J, p.D, p.varsigma) / s0**2,
+            "bd": (dg * (J * sig - W) - 0.5 * p.kappa_c * d) / s0}
+
+
+def mixing_energy_derivatives(phi_g, phi, p):
+    """``{"a", "b", "aa", "ab", "bb"}``: first and second partial derivatives of
+    :func:`mixing_energy` in (phi_g, phi).  "a" is Pi_g - Pi_l of (2.40), and
+    Pi_g = psi + (1 - phi_g) psi_a + (1 - phi) psi_b, Pi_l = psi - phi_g psi_a + (1 - phi) psi_b
+    (tested)."""
+    a, b = np.asarray(phi_g, dtype=float), np.asarray(phi, dtype=float)
+    l, s = b - a, 1.0 - b
+    cgs, cgl, c3 = p.chi_gs, p.chi_gl, p.chi_gsl
+    with np.errstate(divide="ignore"):  # no gas (phi_g = 0): only the phi-derivatives are finite
+        return {"a": np.log(a) - np.log(l) + cgs * s + cgl * (l - a) + c3 * s * (l - a),
+                "b": np.log(l) + 1.0 + (cgl - cgs) * a + c3 * a * (s - l),
+                "aa": 1.0 / a + 1.0 / l - 2.0 * cgl - 2.0 * c3 * s,
+                "ab": -1.0 / l - cgs + cgl + c3 * (s - l + a),
+                "bb": 1.0 / l - 2.0 * c3 * a}
+
+
+def bulk_energy(phi_g, phi, d, p):
+    """e(phi_g, phi, d): the local part of (2.17) per unit current volume, mixing (2.20) +
+    :func:`mechanical_energy`."""
+    return mixing_energy(phi_g, phi, p) + mechanical_energy(phi, d, p)
+
+
+def bulk_energy_derivatives(phi_g, phi, d, p):
+    """First and second partial derivatives of :func:`bulk_energy` in (phi_g, phi, d):
+    ``{"a", "b", "aa", "ab", "bb", "bd"}`` (de/dphi_g does not depend on d)."""
+    out = mixing_energy_derivatives(phi_g, phi, p)
+    mech = mechanical_energy_derivatives(phi, d, p)
+    out["b"], out["bb"], out["bd"] = out["b"] + mech["b"], out["bb"] + mech["bb"], mech["bd"]
+    return out
+
+
+def interface_matrix(p):
+    """K of the interfacial energy (2.25), (1/2) grad u . K grad u in u = (phi_g, phi):
+    ``{("phi_g", "phi_g"): Gamma1 + Gamma2 - Gamma3, ("phi_g", "phi"): Gamma3/2 - Gamma2,
+    ("phi", "phi"): Gamma2}``.  The gradient parts of mu_x and mu_p are
+    -K_gg lap phi_g - K_gp lap phi and -K_gp lap phi_g - K_pp lap phi."""
+    return {("phi_g", "phi_g"): p.Gamma1 + p.Gamma2 - p.Gamma3, ("phi_g", "phi"): 0.5 * p.Gamma3 - p.Gamma2,
+            ("phi", "phi"): p.Gamma2}
+
+
+def three_phase_mobility(phi_g, phi, Mr):
+    """The mobility M = P^T diag(Mr phi_g, phi_l) P of (2.36)-(2.37) in the potentials
+    (mu_x, mu_p), and its partial derivatives:
+    ``{"11": (M11, dM11/dphi_g, dM11/dphi), "12": ..., "22": ...}`` with
+    M11 = phi_g [Mr (1-phi_g)^2 + phi_g phi_l], M12 = phi_g (1-phi) [Mr (1-phi_g) - phi_l],
+    M22 = (1-phi)^2 (Mr phi_g + phi_l)."""
+    a, b = phi_g, phi
+    l, s = b - a, 1.0 - b
+    return {
+        "11": (Mr * a * (1 - a) ** 2 + a * a * l,
+               Mr * (1 - a) * (1 - 3 * a) + 2 * a * b - 3 * a * a, a * a),
+        "12": (a * s * (Mr * (1 - a) - l),
+               s * (Mr * (1 - 2 * a) - b + 2 * a), -a * (Mr * (1 - a) + a + 1 - 2 * b)),
+        "22": (s * s * (Mr * a + l), s * s * (Mr - 1), -2 * s * (Mr * a + l) + s * s),
+    }

@@ -1,7 +1,8 @@
 """Results on disk: ``result.npz`` (arrays) + ``result.json`` (everything that made them).
 
-``result.npz`` holds ``x`` (cell centres), ``t`` (snapshot times) and one array
-per field of shape ``(len(t), N)``; ``result.json`` holds the parameters, the
+``result.npz`` holds ``x`` (cell centres), ``t`` (snapshot times), one array
+per field of shape ``(len(t), N)`` and the per-step series (``energy_t``, ``energy``:
+the discrete free energy after every accepted step, the physical total on a mapped domain); ``result.json`` holds the parameters, the
 scene and its options, resolution, package version, wall time, step statistics
 and the run status (``complete``, ``steady`` or ``failed`` with the message).
 A figure is re-plotted from these two files alone.
@@ -21,6 +22,9 @@ from . import __version__
 #: statuses of a run that ended as asked (at t_end, at steady state, when cavities formed)
 FINISHED = ("complete", "steady", "formed")
 
+#: arrays of result.npz that are per-step series, not snapshot fields
+SERIES = ("energy_t", "energy")
+
 
 @dataclass
 class Result:
@@ -28,6 +32,8 @@ class Result:
     t: np.ndarray
     fields: Dict[str, np.ndarray]
     meta: Dict[str, Any] = field(default_factory=dict)
+    #: per-step series (``energy_t``, ``energy``), not snapshots
+    series: Dict[str, np.ndarray] = field(default_factory=dict)
 
     def __getitem__(self, name):
         return self.fields[name]
@@ -38,7 +44,7 @@ class Result:
 
     def save(self, out, fmt="npz"):
         os.makedirs(out, exist_ok=True)
-        np.savez(os.path.join(out, "result.npz"), x=self.x, t=self.t, **self.fields)
+        np.savez(os.path.join(out, "result.npz"), x=self.x, t=self.t, **self.fields, **self.series)
         meta = dict(self.meta, version=__version__, fields=sorted(self.fields))
         with open(os.path.join(out, "result.json"), "w") as fh:
             json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
@@ -53,7 +59,8 @@ class Result:
         with open(os.path.join(out, "result.json")) as fh:
             meta = json.load(fh)
         x, t = arrays.pop("x"), arrays.pop("t")
-        return cls(x=x, t=t, fields=arrays, meta=meta)
+        series = {k: arrays.pop(k) for k in SERIES if k in arrays}
+        return cls(x=x, t=t, fields=arrays, meta=meta, series=series)
 
 
 def _jsonable(obj):

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import scenes as scenes_mod
 from .results import Result
-from .stepper import Checkpoint, Progress, RunFailed, Snapshots, Stepper
+from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper
 
 
 def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
@@ -30,22 +30,24 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     model = scene.build(scene, domain, params, options)
     stepper = Stepper(model, scene.stepper_options(options), solver=solver)
     snaps = Snapshots(times)
-    trackers = [snaps]
+    energy = Energy()
+    trackers = [snaps, energy]
     stop = scene.stop_tracker(domain, model.params, options)
     if stop:
         trackers.append(stop)
     if progress:
-        trackers.append(Progress(t_end, label=f"{scene.name}: "))
+        trackers.append(Progress(t_end, label=f"{scene.name}: ", energy=energy))
     if checkpoint:
         if resume and os.path.exists(checkpoint):
-            if not Checkpoint.load(checkpoint, stepper, snapshots=snaps):
+            if not Checkpoint.load(checkpoint, stepper, snapshots=snaps, energy=energy):
                 # an older checkpoint without the snapshots so far: the result starts here
                 snaps.times = [t for t in snaps.times if t > stepper.t]
-        trackers.append(Checkpoint(checkpoint, snapshots=snaps))
+        trackers.append(Checkpoint(checkpoint, snapshots=snaps, energy=energy))
 
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
-            "t_end": t_end, "times": list(times), "domain": domain.describe()}
+            "t_end": t_end, "times": list(times), "domain": domain.describe(),
+            "discretisation": scene.discretisation}
     status, message = "complete", ""
     try:
         stepper.run(t_end, trackers)
@@ -70,7 +72,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                        "rejection_reasons": dict(stepper.stats.reasons)},
                 totals=snaps.totals)
     result = Result(x=domain.x, t=np.array(snaps.t),
-                    fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta)
+                    fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta,
+                    series={"energy_t": np.array(energy.t), "energy": np.array(energy.energy)})
     if out:
         result.save(out, fmt=fmt)
     if status == "interrupted":

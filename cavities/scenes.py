@@ -61,6 +61,10 @@ class Scene:
     #: actually uses when an option derives one of them (applied by :func:`setup`, so the
     #: saved parameters, the cache rule and the model all see the same values)
     params_from_options: Optional[Callable] = None
+    #: the discretisation's version, saved with each run and part of the cache rule: runs made
+    #: by an older discretisation of the same equations are recomputed, not reused.  None: the
+    #: original one (unchanged for the rigid scene).
+    discretisation: Optional[str] = None
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -214,6 +218,9 @@ def _formation_stop(domain, params, options):
 
 SCENES: Dict[str, Scene] = {}
 
+#: the potentials are the derivatives of the discrete energy (docs/numerics.md, 2026-12-18)
+GRADIENT_FLOW = "gradient-flow-1"
+
 
 def _register(scene):
     SCENES[scene.name] = scene
@@ -233,7 +240,7 @@ _register(Scene(
     cells=500, t_end=0.1,
     times=(0.0, 1e-5, 2e-5, 4e-5, 1e-4, 1e-3, 1e-2, 0.1),
     stepper=StepperOptions(dt0=1e-8, dt_max=1e-3, max_change=0.5),
-    build=_build_gas_liquid,
+    build=_build_gas_liquid, discretisation=GRADIENT_FLOW,
 ))
 
 _register(Scene(
@@ -256,6 +263,7 @@ _register(Scene(
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
     build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
+    discretisation=GRADIENT_FLOW,
 ))
 
 _register(Scene(
@@ -294,7 +302,7 @@ _register(Scene(
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0), stop=_formation_stop,
     stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.1, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_formation,
+    build=_build_formation, discretisation=GRADIENT_FLOW,
 ))
 
 
@@ -382,7 +390,7 @@ _register(Scene(
     t_end_from_options=_collapse_t_end, times_from_options=_collapse_times,
     stepper=StepperOptions(dt0=1e-4, dt_max=1e6, max_change=0.3, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_collapse,
+    build=_build_collapse, discretisation=GRADIENT_FLOW,
 ))
 
 def get(name) -> Scene:

@@ -467,11 +467,33 @@ class Snapshots(Tracker):
         return False
 
 
-class Progress(Tracker):
-    """A progress line on stderr every ``interval`` seconds of wall time."""
+class Energy(Tracker):
+    """The model's discrete free energy (``model.energy()``) at the start and after every
+    accepted step: the record of the energy law (a gradient flow's energy never rises)."""
 
-    def __init__(self, t_end, interval=2.0, stream=None, label=""):
-        self.t_end, self.interval, self.label = t_end, interval, label
+    def __init__(self):
+        self.t: List[float] = []
+        self.energy: List[float] = []
+
+    def record(self, stepper):
+        self.t.append(stepper.t)
+        self.energy.append(float(stepper.model.energy()))
+
+    def start(self, stepper):
+        if not self.t or self.t[-1] < stepper.t:
+            self.record(stepper)
+
+    def after_step(self, stepper, info):
+        self.record(stepper)
+        return False
+
+
+class Progress(Tracker):
+    """A progress line on stderr every ``interval`` seconds of wall time (with the free
+    energy when an :class:`Energy` tracker is given)."""
+
+    def __init__(self, t_end, interval=2.0, stream=None, label="", energy: Optional[Energy] = None):
+        self.t_end, self.interval, self.label, self.energy = t_end, interval, label, energy
         self.stream = stream or sys.stderr
         self._tty = getattr(self.stream, "isatty", lambda: False)()
         if not self._tty:
@@ -488,8 +510,11 @@ class Progress(Tracker):
         s = stepper.stats
         self.stream.write(f"{self.label}[{bar:<30}] t={stepper.t:.4g}/{self.t_end:.4g} "
                           f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} "
-                          f"rejected={s.rejected} {time.perf_counter() - self._t0:.1f}s{end}")
+                          f"rejected={s.rejected}{self._energy()} {time.perf_counter() - self._t0:.1f}s{end}")
         self.stream.flush()
+
+    def _energy(self):
+        return f" F={self.energy.energy[-1]:.7g}" if self.energy is not None and self.energy.energy else ""
 
     def after_step(self, stepper, info):
         now = time.perf_counter()
@@ -534,8 +559,9 @@ class Checkpoint(Tracker):
     ``every`` seconds, with the snapshots recorded so far when ``snapshots`` is given, so that
     a resumed run's result holds the whole record."""
 
-    def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None):
-        self.path, self.every, self.snapshots = path, every, snapshots
+    def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None,
+                 energy: Optional[Energy] = None):
+        self.path, self.every, self.snapshots, self.energy = path, every, snapshots, energy
         self._last = 0.0
 
     def start(self, stepper):
@@ -550,6 +576,8 @@ class Checkpoint(Tracker):
         if snaps is not None:
             state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
                          **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
+        if self.energy is not None:
+            state.update(energy_t=np.array(self.energy.t), energy=np.array(self.energy.energy))
         tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
         np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
         os.replace(tmp, self.path)
@@ -564,10 +592,12 @@ class Checkpoint(Tracker):
         self.save(stepper)
 
     @staticmethod
-    def load(path, stepper, snapshots: Optional["Snapshots"] = None):
-        """Restore ``stepper`` (and ``snapshots``, if the checkpoint holds them; returns whether
-        it did) from ``path``."""
+    def load(path, stepper, snapshots: Optional["Snapshots"] = None, energy: Optional[Energy] = None):
+        """Restore ``stepper`` (and ``snapshots`` and ``energy``, if the checkpoint holds them;
+        returns whether it held the snapshots) from ``path``."""
         data = np.load(path)
+        if energy is not None and "energy_t" in data.files:
+            energy.t, energy.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
         state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
         stepper.model.set_state(state)
         stepper.t = float(data["t"])

@@ -191,6 +191,13 @@ def _face_geometry(mesh):
     return _per_mesh(mesh, "_cavities_face_geometry", _FaceGeometry)
 
 
+def face_geometry(mesh):
+    """The interior faces of ``mesh`` (``interior``, their cells ``id1``, ``id2``, ``areas``,
+    cell-centre ``distances``), made once per mesh and read-only: the two-point stencil of
+    DiffusionTerm, for discrete energies that match it."""
+    return _face_geometry(mesh)
+
+
 def _face_values(coeff, mesh, rank):
     """The numpy values of a face coefficient of the given rank, or None when it is not a
     plain face field (or a scalar, for rank 0) that the numpy builds below can take.  A
@@ -395,150 +402,6 @@ class NewtonMobilityFlux(NewtonFlux):
             return [(M, {"phi": dM})]
         super().__init__({"phi": phi}, [mu], pairs, scale=scale, newton=newton,
                          advection=None if advection is None else ("phi", advection))
-
-
-class CapillaryPotential:
-    """``-Gamma [(1 - phi) lap phi + (1/2)|grad phi|^2]``, Newton-linearised in phi.
-
-    The gradient part of mu_g in (2.47) and of Psi in (2.49) (each is Psi_alpha
-    plus the Korteweg stress K_xx of (2.45) for two phases).  Written as
-    T(phi) = div((1-phi) grad phi) + (3/2)|grad phi|^2 and discretised with
-
-        |grad phi|^2 ~ G(phi) = div_h(phi_f grad_f phi) - phi lap_h phi
-                              = sum_f (A_f d_f / 2V) (grad_f phi . n_f)^2,
-
-    a face average of squared face gradients, whose Jacobian FiPy terms express
-    exactly: 2 [div(d grad_f phi*) - d lap_h phi*] (central convection + source).
-    So the linearisation about phi*,
-
-        div((1-phi*)_f grad d) + 2 div(d grad_f phi*) - 3 d lap_h phi*,   d = phi - phi*,
-
-    is the exact Jacobian of the discrete operator and the sweeps converge
-    quadratically; the explicit remainder R = T(phi*) - L(phi*) makes a converged
-    sweep solve T exactly.  (Lagging the coefficients instead stalls the sweeps
-    at updates ~1e-5 once interfaces form.)
-    """
-
-    def __init__(self, phi, Gamma, newton=True, source=None):
-        """``source``: an existing cell coefficient of a NewtonSourceTerm in phi in
-        the same equation, to which the Newton source of this term is added
-        (one matrix term fewer per sweep); by default this term makes its own."""
-        mesh = phi.mesh
-        self.phi, self.Gamma, self.newton = phi, float(Gamma), newton
-        self.coeff = face_variable(mesh)
-        self.velocity = face_variable(mesh, rank=1)
-        self._own_source = source is None
-        self.source = CellCoefficient(mesh=mesh) if source is None else source
-        self.remainder = CellCoefficient(mesh=mesh)
-        self.divergence = face_divergence(mesh)
-        self.term = -DiffusionTerm(coeff=self.coeff, var=phi) - self.remainder
-        if newton:
-            self.term = self.term - CentralDifferenceConvectionTerm(coeff=self.velocity, var=phi)
-            if self._own_source:
-                self.term = self.term - NewtonSourceTerm(coeff=self.source, var=phi)
-
-    def update(self):
-        G, phi = self.Gamma, np.asarray(self.phi.value)
-        face, grad = np.asarray(self.phi.arithmeticFaceValue), np.asarray(self.phi.faceGrad)
-        self.coeff.setValue(G * (1.0 - face))
-        lap, div_phi_grad = self.divergence(grad), self.divergence(face * grad)
-        if not self.newton:  # Picard: lagged coefficient and lagged |grad phi|^2
-            self.remainder.setValue(1.5 * G * (div_phi_grad - phi * lap))
-            return
-        self.velocity.setValue(2.0 * G * grad)
-        if self._own_source:
-            self.source.setValue(-3.0 * G * lap)
-        else:  # the owner has set its own part of the coefficient this sweep
-            self.source.setValue(np.asarray(self.source.value) + 3.0 * G * lap)
-        # R = (3/2) G(phi*) - 2 div(phi* grad phi*) + 3 phi* lap phi*
-        self.remainder.setValue(G * (-0.5 * div_phi_grad + 1.5 * phi * lap))
-
-
-class GradientPotentials:
-    """Gradient parts of several chemical potentials, each a bilinear form
-
-        T = sum L[f, g] f lap_h g + sum B[f, g] B_h(f, g)
-
-    in the unknowns (see :func:`cavities.physics.gradient_forms`), discretised with
-    ``lap_h g = div_h(grad_f g)`` and ``B_h(f, g) = div_h(f_f grad_f g) - f lap_h g``,
-    the face sum ``sum_f (A_f d_f / 2V)(grad_f f)(grad_f g)``, symmetric in f, g and
-    the discrete ``grad f . grad g``.  Its exact Newton linearisation is made of FiPy
-    terms only, per unknown v: a DiffusionTerm, a central-difference convection term
-    and a source, using
-
-        d[f lap g] = df lap g* + div(f*_f grad dg) - div(dg_f grad f*) + dg lap f*,
-        d B(f, g)  = div(df_f grad g*) - df lap g* + div(dg_f grad f*) - dg lap f*,
-
-    and the explicit remainder ``R = T(*) - L(*)``, so that a converged sweep solves
-    the discrete T exactly (the two-field :class:`CapillaryPotential` is the case
-    of one unknown).  The quantities shared by the potentials (face values, face
-    gradients, laplacians and div(f_f grad g)) are evaluated once per sweep.
-
-    ``sources[name][v]``: the cell coefficient of an existing NewtonSourceTerm in v
-    of potential ``name``'s equation, to which this term's source is added (the
-    owner sets its own part first, each sweep).  ``scale`` multiplies every form (1/L*^2
-    on a piston-mapped mesh), as :class:`NewtonFlux`'s ``scale`` does its mobilities.
-    """
-
-    def __init__(self, unknowns, forms, sources, scale=1.0):
-        self.unknowns = dict(unknowns)
-        self.forms = dict(forms)
-        self.scale = scale
-        self.sources = sources
-        mesh = next(iter(self.unknowns.values())).mesh
-        names = list(self.unknowns)
-        self.divergence = face_divergence(mesh)
-        # div(f_f grad g) only for the pairs of the B forms (B is symmetric: one order each)
-        self._pairs = sorted({key for _, B in self.forms.values() for key in B})
-        self.D, self.U, self.R, self.terms, self.values = {}, {}, {}, {}, {}
-        for name in self.forms:
-            self.D[name] = {v: face_variable(mesh) for v in names}
-            self.U[name] = {v: face_variable(mesh, rank=1) for v in names}
-            self.R[name] = CellCoefficient(mesh=mesh)
-            term = self.R[name]
-            for v, var in self.unknowns.items():
-                term = (DiffusionTerm(coeff=self.D[name][v], var=var)
-                        + CentralDifferenceConvectionTerm(coeff=self.U[name][v], var=var) + term)
-            self.terms[name] = term
-
-    def update(self):
-        u = {v: np.asarray(var.value) for v, var in self.unknowns.items()}
-        uf = {v: np.asarray(var.arithmeticFaceValue) for v, var in self.unknowns.items()}
-        grad = {v: np.asarray(var.faceGrad) for v, var in self.unknowns.items()}
-        lap = {g: self.divergence(grad[g]) for g in u}
-        div = {(f, g): self.divergence(uf[f] * grad[g]) for f, g in self._pairs}
-        for name, (L, B) in self.forms.items():
-            D = {v: 0.0 for v in u}
-            U = {v: 0.0 for v in u}
-            S = {v: 0.0 for v in u}
-            T = 0.0
-            for (f, g), c in L.items():
-                c = self.scale * c
-                if f == "1":
-                    D[g] = D[g] + c
-                    T = T + c * lap[g]
-                    continue
-                S[f] = S[f] + c * lap[g]
-                D[g] = D[g] + c * uf[f]
-                U[g] = U[g] - c * grad[f]
-                S[g] = S[g] + c * lap[f]
-                T = T + c * u[f] * lap[g]
-            for (f, g), c in B.items():
-                c = self.scale * c
-                U[f] = U[f] + c * grad[g]
-                S[f] = S[f] - c * lap[g]
-                U[g] = U[g] + c * grad[f]
-                S[g] = S[g] - c * lap[f]
-                T = T + c * (div[(f, g)] - u[f] * lap[g])
-            # the linear part at the current iterate: div(sum_v D_v grad v + U_v v_f) + sum_v S_v v
-            lin = self.divergence(sum(D[v] * grad[v] + U[v] * uf[v] for v in u)) + sum(S[v] * u[v] for v in u)
-            self.R[name].setValue(T - lin)
-            self.values[name] = T
-            for v in u:
-                self.D[name][v].setValue(D[v])
-                self.U[name][v].setValue(U[v])
-                src = self.sources[name][v]
-                src.setValue(np.asarray(src.value) + S[v])
 
 
 class _SparseBinaryTerm(_BinaryTerm):

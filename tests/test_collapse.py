@@ -114,9 +114,10 @@ def test_held_piston_is_the_unmapped_domain_of_length_L():
                 m.sweep(1e-5, solver)
     a, b = mapped.get_state(), plain.get_state()
     assert np.max(np.abs(a["phi_g"] - phi_g)) > 1e-3  # the fields did evolve
-    for k in ("phi_g", "phi", "d", "mu_g", "mu_l"):
+    for k in ("phi_g", "phi", "d", "mu_x", "mu_p"):
         np.testing.assert_allclose(a[k], b[k], rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(b[k]))))
     assert mapped.totals()["gas"] == pytest.approx(plain.totals()["gas"], abs=1e-13)
+    assert mapped.energy() == pytest.approx(plain.energy(), rel=1e-12)  # the physical total
 
 
 # -- conservation and the piston fluxes (4.5) ------------------------------------------

@@ -14,8 +14,8 @@ def _model(scene, cells, **set_values):
 
 
 def test_each_scene_holds_only_its_variables():
-    assert set(_model("gas-liquid", 32)[0].variables) == {"phi_g", "mu_g"}
-    assert set(_model("liquid-solid", 32)[0].variables) == {"phi", "mu_l", "d"}
+    assert set(_model("gas-liquid", 32)[0].variables) == {"phi_g", "mu_x"}
+    assert set(_model("liquid-solid", 32)[0].variables) == {"phi", "mu_p", "d"}
     assert set(_model("rigid-imbibition", 32)[0].variables) == {"S_g", "mu"}
 
 

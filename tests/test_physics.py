@@ -85,30 +85,86 @@ def test_gas_liquid_binodal_is_a_common_tangent(chi):
     assert Pa == pytest.approx(Pb, abs=1e-9)
 
 
-def test_two_phase_capillary_term_is_psi_plus_korteweg_and_matches_the_fipy_operator():
-    """(2.49)'s -Gamma_2[(1-phi) phi'' + phi'^2/2] is Psi_l + K_xx of (2.39b), (2.45) with no
-    gas; the discrete operator of CapillaryPotential converges to it at second order."""
-    import fipy as fp
-    from cavities.terms import CapillaryPotential
+
+def test_two_phase_capillary_term_is_psi_plus_korteweg():
+    """(2.49)'s -Gamma_2[(1-phi) phi'' + phi'^2/2] is Psi_l + K_xx of (2.39b), (2.45) with no gas."""
     p = Parameters(Gamma1=0.0, Gamma2=1e-3, Gamma3=0.0)
-    errors = []
-    for n in (100, 200):
-        mesh = fp.PeriodicGrid1D(nx=n, dx=1.0 / n)
-        x = np.asarray(mesh.cellCenters[0])
-        phi = 0.5 + 0.3 * np.sin(2 * np.pi * x)
-        d1 = 0.3 * 2 * np.pi * np.cos(2 * np.pi * x)
-        d2 = -0.3 * (2 * np.pi) ** 2 * np.sin(2 * np.pi * x)
-        zero = np.zeros_like(x)
-        _, psi_l = physics.capillary_potential_gradients(zero, d2, p)
-        exact = psi_l + physics.korteweg_xx(zero, zero, zero, phi, d1, d2, p)
-        np.testing.assert_allclose(exact, -p.Gamma2 * ((1 - phi) * d2 + 0.5 * d1**2), atol=1e-15)
-        var = fp.CellVariable(mesh=mesh, value=phi)
-        cap = CapillaryPotential(var, p.Gamma2)
-        face, grad = np.asarray(var.arithmeticFaceValue), np.asarray(var.faceGrad)
-        lap, div_phi_grad = cap.divergence(grad), cap.divergence(face * grad)
-        np.testing.assert_allclose(lap, np.asarray(var.faceGrad.divergence), rtol=1e-12, atol=1e-9)
-        # the discrete operator CapillaryPotential linearises (its docstring's T_h)
-        T = (np.asarray(((1 - var).arithmeticFaceValue * var.faceGrad).divergence)
-             + 1.5 * (div_phi_grad - phi * lap))
-        errors.append(np.abs(-p.Gamma2 * T - exact).max())
-    assert errors[1] < errors[0] / 3.5  # second order in dx
+    x = np.linspace(0, 1, 50, endpoint=False)
+    phi = 0.5 + 0.3 * np.sin(2 * np.pi * x)
+    d1 = 0.3 * 2 * np.pi * np.cos(2 * np.pi * x)
+    d2 = -0.3 * (2 * np.pi) ** 2 * np.sin(2 * np.pi * x)
+    zero = np.zeros_like(x)
+    _, psi_l = physics.capillary_potential_gradients(zero, d2, p)
+    exact = psi_l + physics.korteweg_xx(zero, zero, zero, phi, d1, d2, p)
+    np.testing.assert_allclose(exact, -p.Gamma2 * ((1 - phi) * d2 + 0.5 * d1**2), atol=1e-15)
+
+
+def test_thesis_potentials_are_the_gradient_flow_potentials():
+    """grad mu_g = (1 - phi_g) grad mu_x + (1 - phi) grad mu_p and grad mu_l = -phi_g grad mu_x
+    + (1 - phi) grad mu_p, for (2.39)-(2.45) (Pi, Korteweg K_xx and the Gamma terms) and mu_x, mu_p
+    the derivatives of the energy (2.20) + (2.25) (mixing_energy_derivatives, interface_matrix):
+    the identity behind ThreePhaseModel (an independent sympy check agrees; with the elastic
+    terms it holds where d solves the local damage equation)."""
+    p = Parameters(chi_gs=3.0, chi_gl=3.5, chi_gsl=1.7, Gamma1=2e-3, Gamma2=1e-3, Gamma3=5e-4)
+    x = np.linspace(0, 1, 512, endpoint=False)
+    k = 2 * np.pi
+    a, a1, a2, a3 = (0.25 + 0.12 * np.sin(2 * k * x), 0.12 * 2 * k * np.cos(2 * k * x),
+                     -0.12 * (2 * k) ** 2 * np.sin(2 * k * x), -0.12 * (2 * k) ** 3 * np.cos(2 * k * x))
+    b, b1, b2, b3 = (0.55 + 0.1 * np.sin(k * x + 1), 0.1 * k * np.cos(k * x + 1),
+                     -0.1 * k**2 * np.sin(k * x + 1), -0.1 * k**3 * np.cos(k * x + 1))
+    l, l1, l2, l3 = b - a, b1 - a1, b2 - a2, b3 - a3
+    K = physics.interface_matrix(p)
+    e = physics.mixing_energy_derivatives(a, b, p)
+    # d/dx of mu_x = e_a - K_gg a'' - K_gp b'' and of mu_p = e_b - K_gp a'' - K_pp b''
+    dmx = e["aa"] * a1 + e["ab"] * b1 - K["phi_g", "phi_g"] * a3 - K["phi_g", "phi"] * b3
+    dmp = e["ab"] * a1 + e["bb"] * b1 - K["phi_g", "phi"] * a3 - K["phi", "phi"] * b3
+    # d/dx of the thesis's mu_g, mu_l: Pi by its derivatives, K_xx (2.45) and Psi's Laplacians by hand
+    (gg, gf), (lg, lf) = physics.interaction_potential_derivatives(a, b, p)
+    G1, G2, G3 = p.Gamma1, p.Gamma2, p.Gamma3
+    dK = G1 * a * a3 + G2 * l * l3 + 0.5 * G3 * (a * l3 + l * a3)
+    dmg = gg * a1 + gf * b1 + dK - G1 * a3 - 0.5 * G3 * l3
+    dml = lg * a1 + lf * b1 + dK - G2 * l3 - 0.5 * G3 * a3
+    scale = np.abs(dmg).max()
+    np.testing.assert_allclose(dmg, (1 - a) * dmx + (1 - b) * dmp, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(dml, -a * dmx + (1 - b) * dmp, rtol=0, atol=1e-12 * scale)
+
+
+def test_energy_derivatives_and_mobility_match_finite_differences():
+    p = Parameters(chi_gsl=1.3, varsigma=0.3, Theta=0.01)
+    rng = np.random.default_rng(1)
+    b = rng.uniform(0.3, 0.9, 500)
+    a = b * rng.uniform(0.05, 0.95, 500)
+    d = rng.uniform(0, 1, 500)
+    keep = np.abs(physics.jacobian(b, p.phi0) - 1) > 1e-3  # away from the tension switch
+    a, b, d = a[keep], b[keep], d[keep]
+    h = 1e-6
+
+    def cd(f, k):
+        up = [v + h * (i == k) for i, v in enumerate((a, b, d))]
+        down = [v - h * (i == k) for i, v in enumerate((a, b, d))]
+        return (f(*up) - f(*down)) / (2 * h)
+
+    D = lambda *u: physics.bulk_energy_derivatives(*u, p)
+    E = lambda *u: physics.bulk_energy(*u, p)
+    ref = D(a, b, d)
+    checks = {"a": cd(E, 0), "b": cd(E, 1), "aa": cd(lambda *u: D(*u)["a"], 0),
+              "ab": cd(lambda *u: D(*u)["a"], 1), "bb": cd(lambda *u: D(*u)["b"], 1),
+              "bd": cd(lambda *u: D(*u)["b"], 2)}
+    for k, v in checks.items():
+        np.testing.assert_allclose(v, ref[k], rtol=1e-6, atol=1e-6, err_msg=k)
+    assert np.allclose(cd(lambda *u: D(*u)["a"], 2), 0.0)
+    M = physics.three_phase_mobility(a, b, 50.0)
+    for k, (m, ma, mb) in M.items():
+        f = lambda a_, b_, d_: physics.three_phase_mobility(a_, b_, 50.0)[k][0]
+        np.testing.assert_allclose(cd(f, 0), ma, rtol=1e-6, atol=1e-8, err_msg=k)
+        np.testing.assert_allclose(cd(f, 1), mb, rtol=1e-6, atol=1e-8, err_msg=k)
+    # M = P^T diag(Mr phi_g, phi_l) P: symmetric positive semi-definite
+    P = np.array([[1 - a, 1 - b], [-a, 1 - b]])
+    full = np.einsum("kin,kn,kjn->ijn", P, np.array([50.0 * a, b - a]), P)
+    for (i, j), key in {(0, 0): "11", (0, 1): "12", (1, 1): "22"}.items():
+        np.testing.assert_allclose(full[i, j], M[key][0], atol=1e-13)
+    # Pi_g, Pi_l of (2.40) are the nominal derivatives psi + (1-a) psi_a + (1-b) psi_b, psi - a psi_a + (1-b) psi_b
+    m, dm = physics.mixing_energy(a, b, p), physics.mixing_energy_derivatives(a, b, p)
+    Pg, Pl = physics.interaction_potentials(a, b, p)
+    np.testing.assert_allclose(m + (1 - a) * dm["a"] + (1 - b) * dm["b"], Pg, atol=1e-12)
+    np.testing.assert_allclose(m - a * dm["a"] + (1 - b) * dm["b"], Pl, atol=1e-12)
