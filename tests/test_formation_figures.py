@@ -19,7 +19,7 @@ def _meta_for(case):
         case.scene, case.preset, case.set_values, case.cells, case.t_end, case.times)
     return {"scene": case.scene, "preset": case.preset or scene.preset, "cells": cells,
             "t_end": t_end, "times": list(times), "parameters": params.as_dict(),
-            "options": _jsonable(options), "status": "complete"}
+            "options": _jsonable(options), "status": "complete", "discretisation": scene.discretisation}
 
 
 def test_cache_reuses_only_runs_with_the_same_resolved_settings():
@@ -32,6 +32,8 @@ def test_cache_reuses_only_runs_with_the_same_resolved_settings():
     assert not figures._matches(dict(meta, preset="fig3_1"), case)
     assert not figures._matches(dict(meta, parameters=dict(meta["parameters"], D=2.0)), case)
     assert not figures._matches(dict(meta, times=[0.0]), case)
+    # a run of the discretisation before the gradient-flow form (no tag) is recomputed
+    assert not figures._matches({k: v for k, v in meta.items() if k != "discretisation"}, case)
     # a run made before an option existed: its default is the old behaviour
     older = dict(meta, options={k: v for k, v in meta["options"].items() if k != "stop"})
     assert figures._matches(older, case)

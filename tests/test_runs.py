@@ -16,8 +16,11 @@ def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
     r = runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
                    out=str(tmp_path), fmt="xdmf", progress=False)
     with np.load(tmp_path / "result.npz") as data:
-        assert set(data.files) == {"x", "t", "S_g"}
+        assert set(data.files) == {"x", "t", "S_g", "energy_t", "energy"}
         assert data["S_g"].shape == (3, 40)
+        # the energy after every accepted step, from t = 0
+        assert data["energy_t"][0] == 0.0 and data["energy_t"][-1] == pytest.approx(0.02)
+        assert len(data["energy"]) == len(data["energy_t"]) == r.meta["stats"]["steps"] + 1
         np.testing.assert_allclose(data["t"], [0.0, 0.01, 0.02], rtol=0, atol=1e-15)  # landed exactly
     meta = json.loads((tmp_path / "result.json").read_text())
     assert meta["scene"] == "rigid-imbibition" and meta["parameters"]["Q0"] == 0.5
