@@ -92,23 +92,60 @@ class Model:
         return flux.term
 
     # -- stepping -----------------------------------------------------------
+    #: {field: the potential that is its energy derivative}, set by each model
+    potential_of: Dict[str, str] = {}
+    #: the model's DamageEquation, or None
+    damage = None
+    #: 1/L*^2 of the gradient terms on a piston-mapped mesh (1 otherwise)
+    scale = 1.0
+
     def update_coefficients(self):
         """Refresh every coefficient from the current iterate (before each sweep)."""
         self._update_homogeneous()
-        for flux in self._fluxes:  # after: capillary terms add to the Newton sources
+        for flux in self._fluxes:
             flux.update()
 
-    def _update_homogeneous(self):
-        pass
-
-    def _homogeneous(self):
-        """(h, partial derivatives...) of the homogeneous potential at the current state."""
+    def _local_potentials(self):
+        """``{potential: (h, {field: dh/dfield})}``: the local part of each potential (the
+        derivative of the local energy, plus anything else that is not a Laplacian) and its
+        partial derivatives, at the current state."""
         raise NotImplementedError
 
-    def _start(self, mu):
-        """Set the coefficients and the potential ``mu`` consistently with the initial state."""
+    def _newton_coefficients(self, fields):
+        """The cell coefficients of the Newton-linearised local potentials: ``{potential:
+        {field: coefficient}}`` for the ``fields`` each depends on, and ``{potential:
+        constant}``; their FiPy terms are ``_mu_equation``'s."""
+        self.h = {mu: {v: self.coefficient() for v in vs} for mu, vs in fields.items()}
+        self.h_const = {mu: self.coefficient() for mu in fields}
+
+    def _potential_equation(self, mu, laplacian):
+        """mu = h* + sum_v dh/dv (v - v*) + the Laplacians, as FiPy terms."""
+        newton = [(c, self.variables[v]) for v, c in self.h[mu].items()]
+        return _mu_equation(self.variables[mu], (newton, self.h_const[mu]), laplacian)
+
+    def _update_homogeneous(self):
+        for mu, (h, dh) in self._local_potentials().items():
+            const = h
+            for v, coeff in self.h[mu].items():
+                coeff.setValue(dh[v])
+                const = const - dh[v] * np.asarray(self.variables[v].value)
+            self.h_const[mu].setValue(const)
+        if self.damage is not None:
+            self.damage.update()
+
+    def potentials(self):
+        """Every potential of the current fields, evaluated directly: the derivatives of
+        :meth:`energy` per cell volume."""
+        local = self._local_potentials()
+        fields = {v: self.variables[v] for v in self.potential_of}
+        lap = self.gradient_energy.laplacians(fields, self.scale)
+        return {mu: local[mu][0] + lap[v] for v, mu in self.potential_of.items()}
+
+    def _start(self):
+        """The coefficients, and each potential consistent with the initial state."""
         self.update_coefficients()
-        mu.setValue(self._homogeneous()[0])
+        for mu, value in self.potentials().items():
+            self.variables[mu].setValue(value)
 
     def update_old(self):
         for var in self.variables.values():
@@ -226,28 +263,20 @@ class GasLiquidModel(Model):
         phi = self.cell_variable("phi_g", phi_g0)
         mu = self.cell_variable("mu_x", 0.0, old=False)
         self.phi_g, self.mu_x = phi, mu
-        self.h_phi, self.h_const = self.coefficient(), self.coefficient()
+        self.potential_of = {"phi_g": "mu_x"}
+        self._newton_coefficients({"mu_x": ("phi_g",)})
         self.gradient_energy = GradientEnergy(self.mesh, p, {("phi_g", "phi_g"): p.Gamma})
         laplacian = self.gradient_energy.laplacian_terms({"phi_g": phi}, {"phi_g": mu})[mu]
         evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
             phi, mu, lambda f: (f * (1 - f), 1 - 2 * f), scale=p.Mr)
-        potential = _mu_equation(mu, ([(self.h_phi, phi)], self.h_const), laplacian)
+        potential = self._potential_equation("mu_x", laplacian)
         self.equation = couple(evolution, potential, variables=(phi, mu),
                                sparse=self.options.get("sparse_assembly", True))
-        self.update_coefficients()
-        mu.setValue(self.potentials()["mu_x"])
+        self._start()
 
-    def _local(self):
-        return physics.mixing_energy_derivatives(np.asarray(self.phi_g.value), 1.0, self.params)
-
-    def potentials(self):
-        """mu_x of the current field, the derivative of :meth:`energy` per cell volume."""
-        return {"mu_x": self._local()["a"] + self.gradient_energy.laplacians({"phi_g": self.phi_g})["phi_g"]}
-
-    def _update_homogeneous(self):
-        e = self._local()
-        self.h_phi.setValue(e["aa"])
-        self.h_const.setValue(e["a"] - e["aa"] * np.asarray(self.phi_g.value))
+    def _local_potentials(self):
+        e = physics.mixing_energy_derivatives(np.asarray(self.phi_g.value), 1.0, self.params)
+        return {"mu_x": (e["a"], {"phi_g": e["aa"]})}
 
     def energy(self):
         a = np.asarray(self.phi_g.value)
@@ -290,10 +319,10 @@ class LiquidSolidModel(Model):
         d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
         d = self.cell_variable("d", d0)
         self.phi, self.mu_p, self.d = phi, mu, d
+        self.potential_of = {"phi": "mu_p"}
+        self._newton_coefficients({"mu_p": ("phi", "d")})
         self.gradient_energy = GradientEnergy(self.mesh, p, {("phi", "phi"): p.Gamma2}, damage=True)
         laplacian = self.gradient_energy.laplacian_terms({"phi": phi}, {"phi": mu})[mu]
-        # potential equation coefficients
-        self.h_phi, self.h_d, self.h_const = self.coefficient(), self.coefficient(), self.coefficient()
         self.damage = DamageEquation(self, phi, d)
 
         Q0 = p.Q0
@@ -303,35 +332,18 @@ class LiquidSolidModel(Model):
                      == self.mobility_flux(phi, mu, lambda f: (f * (1 - f) ** 2, (1 - f) * (1 - 3 * f)),
                                            advection=domain.flow_velocity(Q0))
                      + self.coefficient(inflow))
-        potential = _mu_equation(mu, ([(self.h_phi, phi), (self.h_d, d)], self.h_const), laplacian)
+        potential = self._potential_equation("mu_p", laplacian)
         self.equation = couple(evolution, potential, self.damage.equation, variables=(phi, mu, d),
                                sparse=self.options.get("sparse_assembly", True))
-        self.update_coefficients()
-        mu.setValue(self.potentials()["mu_p"])
+        self._start()
 
-    def potentials(self):
-        """mu_p of the current fields, the derivative of :meth:`energy` per cell volume."""
-        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        return {"mu_p": (self._local()["b"] + self.gradient_energy.laplacians({"phi": self.phi})["phi"]
-                         + self.gradient_energy.damage_porosity_source(phi, d))}
-
-    def _local(self):
-        """Derivatives of e(phi, d) = m phi log phi + mechanical energy."""
+    def _local_potentials(self):
+        """de/dphi of e(phi, d) = m phi log phi + mechanical energy, plus the damage-gradient part."""
         p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
         mix = physics.mixing_energy_derivatives(np.zeros_like(phi), phi, p)
-        out = physics.mechanical_energy_derivatives(phi, d, p)
-        out["b"] = out["b"] + self.mixing * mix["b"]
-        out["bb"] = out["bb"] + self.mixing * mix["bb"]
-        return out
-
-    def _update_homogeneous(self):
-        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        e = self._local()
-        h = e["b"] + self.gradient_energy.damage_porosity_source(phi, d)
-        self.h_phi.setValue(e["bb"])
-        self.h_d.setValue(e["bd"])
-        self.h_const.setValue(h - e["bb"] * phi - e["bd"] * d)
-        self.damage.update()
+        e = physics.mechanical_energy_derivatives(phi, d, p)
+        h = e["b"] + self.mixing * mix["b"] + self.gradient_energy.damage_porosity_source(phi, d)
+        return {"mu_p": (h, {"phi": e["bb"] + self.mixing * mix["bb"], "d": e["bd"]})}
 
     def energy(self):
         p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
@@ -370,28 +382,24 @@ class RigidModel(Model):
         S = self.cell_variable("S_g", S_init)
         mu = self.cell_variable("mu", 0.0, old=False)
         self.S, self.mu = S, mu
-        self.h_S, self.h_const = self.coefficient(), self.coefficient()
+        self.potential_of = {"S_g": "mu"}
+        self._newton_coefficients({"mu": ("S_g",)})
         speed = p.Q0 / p.phi0
         outflow = speed * domain.boundary_weights("right")
         evolution = (fp.TransientTerm(var=S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
                      == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
                                            advection=domain.flow_velocity(speed)))
-        capillary = -DiffusionTerm(coeff=(p.Mr + 1.0) * self.Gamma_prime, var=S)
-        potential = _mu_equation(mu, ([(self.h_S, S)], self.h_const), capillary)
         self.gradient_energy = GradientEnergy(self.mesh, p, {("S_g", "S_g"): (p.Mr + 1.0) * self.Gamma_prime})
+        laplacian = self.gradient_energy.laplacian_terms({"S_g": S}, {"S_g": mu})[mu]
+        potential = self._potential_equation("mu", laplacian)
         self.equation = couple(evolution, potential, variables=(S, mu),
                                sparse=self.options.get("sparse_assembly", True))
-        self._start(mu)
+        self._start()
 
-    def _homogeneous(self):
+    def _local_potentials(self):
         S, Mr = np.asarray(self.S.value), self.params.Mr
         mu_g, mu_l, dmu_g, dmu_l = physics.rigid_potentials(S, self.chi_prime)
-        return Mr * mu_g - mu_l, Mr * dmu_g - dmu_l
-
-    def _update_homogeneous(self):
-        h, dh = self._homogeneous()
-        self.h_S.setValue(dh)
-        self.h_const.setValue(h - dh * np.asarray(self.S.value))
+        return {"mu": (Mr * mu_g - mu_l, {"S_g": Mr * dmu_g - dmu_l})}
 
     def energy(self):
         """The energy whose derivative mu is (:func:`~cavities.physics.rigid_energy`) with the
@@ -560,11 +568,9 @@ class ThreePhaseModel(Model):
         self.phi_g, self.phi, self.mu_x, self.mu_p, self.d = phi_g, phi, mu_x, mu_p, d
         unknowns = {"phi_g": phi_g, "phi": phi}
         self.gradient_energy = GradientEnergy(self.mesh, p, physics.interface_matrix(p), damage=True)
-        self.scale = 1.0  # 1/L*^2 of the gradient terms on a piston-mapped mesh
-        # Newton coefficients of the local potentials de/dphi_g, de/dphi, per unknown
-        self.h = {"mu_x": {v: self.coefficient() for v in ("phi_g", "phi")},  # de/dphi_g has no d
-                  "mu_p": {v: self.coefficient() for v in ("phi_g", "phi", "d")}}
-        self.h_const = {mu: self.coefficient() for mu in ("mu_x", "mu_p")}
+        self.potential_of = {"phi_g": "mu_x", "phi": "mu_p"}
+        self._newton_coefficients({"mu_x": ("phi_g", "phi"),  # de/dphi_g does not depend on d
+                                   "mu_p": ("phi_g", "phi", "d")})
         laplacians = self.gradient_energy.laplacian_terms(unknowns, {"phi_g": mu_x, "phi": mu_p})
         gas, porosity = _three_phase_mobilities(p.Mr)
         advect = domain.flow_velocity(p.Q0) if p.Q0 else None
@@ -582,32 +588,21 @@ class ThreePhaseModel(Model):
             if self.mapped:
                 rhs = rhs + self._piston_terms(var)
             terms.append(fp.TransientTerm(var=var) == rhs)
-        variables = {"phi_g": phi_g, "phi": phi, "d": d}
-        potentials = []
-        for name, mu in (("mu_x", mu_x), ("mu_p", mu_p)):
-            newton = [(c, variables[v]) for v, c in self.h[name].items()]
-            potentials.append(_mu_equation(mu, (newton, self.h_const[name]), laplacians[mu]))
+        potentials = [self._potential_equation(name, laplacians[mu]) for name, mu in (("mu_x", mu_x), ("mu_p", mu_p))]
         self.damage = DamageEquation(self, phi, d)
         self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,
                                variables=(phi_g, phi, mu_x, mu_p, d),
                                sparse=self.options.get("sparse_assembly", True))
-        self.update_coefficients()
-        for name, value in self.potentials().items():
-            self.variables[name].setValue(value)
+        self._start()
 
     def _local_potentials(self):
-        """(de/dphi_g, de/dphi) and their partial derivatives at the current state."""
+        """de/dphi_g and de/dphi (plus the damage-gradient part of the latter) and their
+        partial derivatives at the current state."""
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
-        return physics.bulk_energy_derivatives(a, b, d, self.params)
-
-    def potentials(self):
-        """mu_x and mu_p of the current fields (the discrete derivatives of :meth:`energy`
-        per cell volume), evaluated directly."""
-        b, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        e = self._local_potentials()
-        lap = self.gradient_energy.laplacians({"phi_g": self.phi_g, "phi": self.phi}, self.scale)
-        return {"mu_x": e["a"] + lap["phi_g"],
-                "mu_p": e["b"] + lap["phi"] + self.gradient_energy.damage_porosity_source(b, d, self.scale)}
+        e = physics.bulk_energy_derivatives(a, b, d, self.params)
+        extra = self.gradient_energy.damage_porosity_source(b, d, self.scale)
+        return {"mu_x": (e["a"], {"phi_g": e["aa"], "phi": e["ab"]}),
+                "mu_p": (e["b"] + extra, {"phi_g": e["ab"], "phi": e["bb"], "d": e["bd"]})}
 
     def energy(self):
         """The discrete free energy (2.17) of the current state, physical total (L* times the
@@ -667,18 +662,7 @@ class ThreePhaseModel(Model):
     def _update_homogeneous(self):
         if self.mapped:
             self._update_mapping()
-        a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
-        e = self._local_potentials()
-        extra = self.gradient_energy.damage_porosity_source(b, d, self.scale)
-        rows = {"mu_x": (e["a"], e["aa"], e["ab"], 0.0), "mu_p": (e["b"] + extra, e["ab"], e["bb"], e["bd"])}
-        for name, (h, h_g, h_f, h_d) in rows.items():
-            c = self.h[name]
-            c["phi_g"].setValue(h_g)
-            c["phi"].setValue(h_f)
-            if "d" in c:
-                c["d"].setValue(h_d)
-            self.h_const[name].setValue(h - h_g * a - h_f * b - h_d * d)
-        self.damage.update()
+        super()._update_homogeneous()
 
     def check_admissible(self):
         super().check_admissible()

@@ -119,18 +119,6 @@ def mixing_energy(phi_g, phi, p):
             + p.chi_gl * phi_g * phi_l + p.chi_gsl * phi_g * phi_s * phi_l)
 
 
-def mixing_energy_gradient(phi_g, phi, p):
-    """(d psi_mix/d phi_g at fixed phi_s, d psi_mix/d phi_s at fixed phi_g) of
-    :func:`mixing_energy` (phi_l = 1 - phi_g - phi_s takes up the change).  The first is
-    Pi_g - Pi_l of (2.40), the gas-liquid exchange potential."""
-    phi_l = phi - phi_g
-    phi_s = 1.0 - phi
-    Pi_g, Pi_l = interaction_potentials(phi_g, phi, p)
-    d_solid = (-(np.log(phi_l) + 1.0) + (p.chi_gs - p.chi_gl) * phi_g
-               + p.chi_gsl * phi_g * (phi_l - phi_s))
-    return Pi_g - Pi_l, d_solid
-
-
 def interaction_potentials(phi_g, phi, p):
     """(Pi_g, Pi_l) of (2.40); (2.40b) printed with chi_gst, read as chi_gsl.
 
@@ -171,16 +159,6 @@ def gas_liquid_potential(phi_g, p):
     Pi_g, _ = interaction_potentials(phi_g, 1.0, p)
     (gg, _), _ = interaction_potential_derivatives(phi_g, 1.0, p)
     return Pi_g, gg
-
-
-def liquid_solid_potential(phi, p):
-    """Homogeneous part of Psi in (2.49), log phi + 1 - phi, and its derivative:
-    Pi_l of (2.40b) with no gas."""
-    no_gas = np.zeros_like(np.asarray(phi, dtype=float))
-    with np.errstate(divide="ignore"):  # the gas potential is singular without gas
-        _, Pi_l = interaction_potentials(no_gas, phi, p)
-        _, (_, lf) = interaction_potential_derivatives(no_gas, phi, p)
-    return Pi_l, lf
 
 
 def rigid_mixing_energy(S, chi_prime):

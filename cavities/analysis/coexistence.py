@@ -39,18 +39,14 @@ def free_energy_and_gradient(phi_g, phi_s, p: Parameters):
     mixing (2.20) + elastic (2.22a) + damage (2.23) energy per unit current volume with
     d = d(J) (L_d -> 0).
 
-    The mixing part's gradient is :func:`cavities.physics.mixing_energy_gradient`; the elastic
-    part e(J)/J, J = (1 - phi0)/phi_s, has d/dphi_s = -(sigma' - e/J)/phi_s, with de/dJ =
-    sigma' (2.41) at d = d(J) (the damage term is stationary in d there)."""
+    It is :func:`cavities.physics.bulk_energy` at d = d(J); its gradient is that of
+    :func:`cavities.physics.bulk_energy_derivatives` (the damage term is stationary in d
+    there), with phi_s = 1 - phi."""
     phi_g, phi_s = np.asarray(phi_g, float), np.asarray(phi_s, float)
     phi = 1.0 - phi_s
     d = physics.damage_local(phi, p)
-    zero = np.zeros_like(phi)
-    parts = physics.free_energy_densities(phi_g, phi, d, zero, zero, zero, p)
-    e_over_J = parts["elastic"] + parts["damage"]
-    f_g, mixing_s = physics.mixing_energy_gradient(phi_g, phi, p)
-    f_s = mixing_s - (physics.effective_stress(phi, d, p) - e_over_J) / phi_s
-    return parts["mixing"] + e_over_J, f_g, f_s
+    e = physics.bulk_energy_derivatives(phi_g, phi, d, p)
+    return physics.bulk_energy(phi_g, phi, d, p), e["a"], -e["b"]
 
 
 def free_energy(phi_g, phi_s, p: Parameters):
