@@ -420,9 +420,10 @@ def _plot_2_6(results, png):
 
 # -- Fig 3.1 --------------------------------------------------------------------
 #: the quick version: 48 cells (cavities only 2-3 cells wide), a 1e-3 noise so that the
-#: separation comes at t ~ 8e-4, and looser step control (about a minute on one core)
+#: separation comes at t ~ 8e-4, and looser step control with backward Euler (about a
+#: minute on one core)
 FIG3_1_QUICK = dict(cells=48, t_end=1.5e-3, times=(0.0, 6e-4, 8e-4, 1e-3, 1.5e-3),
-                    set_values={"amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5})
+                    set_values={"amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5, "time_order": 1})
 
 
 def _cases_3_1(quick):
@@ -477,7 +478,8 @@ FIG3_2 = dict(cells=500, t_end=1.0, set_values={}, D=None, chi_gs=None)  # None:
 #: the quick version: two opposite corners of the grid on a periodic cell of length 0.25
 #: (64 cells, dx = 0.004), a 1e-3 noise, to t = 0.05 with looser step control
 FIG3_2_QUICK = dict(cells=64, t_end=0.05, D=(0.05, 4.0), chi_gs=(0.5, 4.0),
-                    set_values={"length": 0.25, "amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5})
+                    set_values={"length": 0.25, "amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5,
+                                "time_order": 1})
 
 
 def _grid_3_2(quick):
@@ -547,22 +549,24 @@ def _plot_3_2(results, png):
 # -- Fig 3.4 (simulations) ----------------------------------------------------------
 #: Fig 3.4: at each D, ``realisations`` seeds of the noise (3.1) with the Fig 3.1
 #: parameters, each run until cavities have formed (scene option stop="formed").  The
-#: noise is 1e-6, not Fig 3.1's 5e-14: near the critical D growth is slow (s* = 20 at
-#: D = 1.1), and a 5e-14 noise sits so close to the round-off drift of a step (~1e-13)
+#: noise is 1e-6, not the scene's 1e-10: near the critical D growth is slow (s* = 20 at
+#: D = 1.1), and a 5e-14 noise (the default until 2026-12-18) sat so close to the round-off drift of a step (~1e-13)
 #: that the time-error control (atol 1e-13) chased round-off at dt ~ 3e-4; with 1e-6 and
 #: atol 1e-9 the noise stays far above round-off and far above the error floor.
 #: time_rtol is 0.2, not the scene's 0.1: over 5 seeds at each D
 #: (benchmarks/fig3_4_tolerance.py, docs/performance.md) it takes 36 % fewer sweeps and moves
 #: a run's cavity size by at most 0.0022 on average (D = 1.1, about one cell), against a spread
 #: between realisations of 0.0003-0.016; the formation time comes 7-8 % earlier (backward
-#: Euler's growth rate is over-predicted more at s dt ~ 0.28).
+#: Euler's growth rate is over-predicted more at s dt ~ 0.28).  So Fig 3.4 keeps backward Euler
+#: (time_order 1), the integrator that table measured; the size at formation is what it plots.
 FIG3_4 = dict(cells=500, t_end=2.0, realisations=50, D=(0.8, 1.1, 1.25, 1.5, 2.0, 3.0, 4.0, 5.0),
-              set_values={"stop": "formed", "amplitude": 1e-6, "time_atol": 1e-9, "time_rtol": 0.2})
+              set_values={"stop": "formed", "amplitude": 1e-6, "time_atol": 1e-9, "time_rtol": 0.2,
+                          "time_order": 1})
 #: the quick version: a periodic cell of length 0.25 with 64 cells (dx = 0.004, N = 250 on L = 1),
 #: one realisation at two D, a 1e-3 noise and looser step control
 FIG3_4_QUICK = dict(cells=64, t_end=0.5, realisations=1, D=(1.5, 3.0),
                     set_values={"length": 0.25, "amplitude": 1e-3, "stop": "formed", "time_rtol": 0.3,
-                                "max_change": 0.5})
+                                "max_change": 0.5, "time_order": 1})
 
 
 def _cases_3_4(quick):

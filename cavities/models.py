@@ -75,7 +75,46 @@ class Model:
         self.time, self.step_dt = float(t), float(dt)
         self.factors = self.domain.map_factors(self.time, self.step_dt)
 
+    #: whether the model takes the second-order (BDF2) weights of set_history
+    @property
+    def multistep(self):
+        return not self.domain.mapped
+
+    def set_history(self, weight, history):
+        """The time discretisation of the next attempt: every transient term is
+        ``weight (u - u_old)/dt - history[u]`` (:meth:`transient`).  Backward Euler is
+        weight 1 and no history; variable-step BDF2 (the stepper's ``time_order=2``) is
+        weight (1 + 2w)/(1 + w) and history w^2/(1 + w) (u_old - u_older)/dt, w = dt/dt_old."""
+        self._time_weight.setValue(weight)
+        for name, source in self._history.items():
+            source.setValue(history.get(name, 0.0))
+
+    def crossed_switch(self, before):
+        """Whether a cell crossed the tension switch J = 1 (phi = phi0, where damage switches
+        on and the stress-strain slope jumps) between the state ``before`` and now: the
+        solution is not smooth in time there, and a multistep method restarts."""
+        if self.damage is None:
+            return False
+        phi0 = self.params.phi0
+        return bool(np.any((np.asarray(before["phi"]) > phi0) != (np.asarray(self.phi.value) > phi0)))
+
+    @property
+    def transient_fields(self):
+        """The fields with a transient term (the ones a multistep method keeps history of)."""
+        return tuple(self._history)
+
     # -- building -----------------------------------------------------------
+    def transient(self, var):
+        """The transient term of ``var``'s evolution equation, with the weight and history
+        source that :meth:`set_history` sets (backward Euler until it is called)."""
+        if not hasattr(self, "_time_weight"):
+            self._time_weight = self.coefficient(1.0)
+            self._history = {}
+        if self.domain.mapped:  # backward Euler only: the piston terms use the old values (docs/numerics.md)
+            return fp.TransientTerm(var=var)
+        self._history[var.name] = self.coefficient(0.0)
+        return fp.TransientTerm(coeff=self._time_weight, var=var) - self._history[var.name]
+
     def cell_variable(self, name, value=0.0, old=True):
         var = fp.CellVariable(mesh=self.mesh, name=name, value=value, hasOld=old)
         self.variables[name] = var
@@ -267,7 +306,7 @@ class GasLiquidModel(Model):
         self._newton_coefficients({"mu_x": ("phi_g",)})
         self.gradient_energy = GradientEnergy(self.mesh, p, {("phi_g", "phi_g"): p.Gamma})
         laplacian = self.gradient_energy.laplacian_terms({"phi_g": phi}, {"phi_g": mu})[mu]
-        evolution = fp.TransientTerm(var=phi) == self.mobility_flux(
+        evolution = self.transient(phi) == self.mobility_flux(
             phi, mu, lambda f: (f * (1 - f), 1 - 2 * f), scale=p.Mr)
         potential = self._potential_equation("mu_x", laplacian)
         self.equation = couple(evolution, potential, variables=(phi, mu),
@@ -328,7 +367,7 @@ class LiquidSolidModel(Model):
         Q0 = p.Q0
         # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
         inflow = -Q0 * (domain.boundary_weights("left") + domain.boundary_weights("right"))
-        evolution = (fp.TransientTerm(var=phi)
+        evolution = (self.transient(phi)
                      == self.mobility_flux(phi, mu, lambda f: (f * (1 - f) ** 2, (1 - f) * (1 - 3 * f)),
                                            advection=domain.flow_velocity(Q0))
                      + self.coefficient(inflow))
@@ -386,7 +425,7 @@ class RigidModel(Model):
         self._newton_coefficients({"mu": ("S_g",)})
         speed = p.Q0 / p.phi0
         outflow = speed * domain.boundary_weights("right")
-        evolution = (fp.TransientTerm(var=S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
+        evolution = (self.transient(S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
                      == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
                                            advection=domain.flow_velocity(speed)))
         self.gradient_energy = GradientEnergy(self.mesh, p, {("S_g", "S_g"): (p.Mr + 1.0) * self.Gamma_prime})
@@ -587,7 +626,7 @@ class ThreePhaseModel(Model):
             rhs = flux.term
             if self.mapped:
                 rhs = rhs + self._piston_terms(var)
-            terms.append(fp.TransientTerm(var=var) == rhs)
+            terms.append(self.transient(var) == rhs)
         potentials = [self._potential_equation(name, laplacians[mu]) for name, mu in (("mu_x", mu_x), ("mu_p", mu_p))]
         self.damage = DamageEquation(self, phi, d)
         self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,

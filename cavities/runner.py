@@ -8,6 +8,7 @@ is raised again, so nothing is lost.
 from __future__ import annotations
 
 import os
+import sys
 import time
 
 import numpy as np
@@ -15,6 +16,35 @@ import numpy as np
 from . import scenes as scenes_mod
 from .results import Result
 from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper
+
+
+#: the interfacial coefficient(s) that set each scene's interface width sqrt(Gamma)
+def _interface_coefficients(scene, params, options):
+    if scene.name == "gas-liquid":
+        return {"Gamma": params.Gamma}
+    if scene.name == "liquid-solid":
+        return {"Gamma2": params.Gamma2}
+    if scene.name == "rigid-imbibition":
+        return {"Gamma_prime": scenes_mod.rigid_groups(params, options)[1]}
+    return {k: v for k, v in (("Gamma1", params.Gamma1), ("Gamma2", params.Gamma2),
+                              ("Gamma3", params.Gamma3)) if v > 0}
+
+
+#: an interface narrower than this many cells is reported before the run
+MIN_INTERFACE_CELLS = 2.0
+
+
+def resolution_warnings(scene, params, options, domain):
+    """Warnings for interfaces the mesh does not resolve: sqrt(Gamma) under
+    MIN_INTERFACE_CELLS of the smallest cell (the results then depend on the grid)."""
+    dx = float(np.min(np.asarray(domain.mesh.cellVolumes))) ** (1.0 / domain.dim)
+    out = []
+    for name, value in _interface_coefficients(scene, params, options).items():
+        if value and value > 0 and np.sqrt(value) < MIN_INTERFACE_CELLS * dx:
+            out.append(f"the interface width sqrt({name}) = {np.sqrt(value):.3g} is {np.sqrt(value) / dx:.2g} "
+                       f"cells (dx = {dx:.3g}); below {MIN_INTERFACE_CELLS:g} cells the results depend on "
+                       f"the grid: raise cells to at least {int(np.ceil(MIN_INTERFACE_CELLS * domain.length / np.sqrt(value)))}")
+    return out
 
 
 def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
@@ -27,6 +57,9 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
         scene_name, preset, set_values, cells, t_end, times)
     wall0 = time.perf_counter()
     domain = scene.domain(cells, options)
+    warnings_ = resolution_warnings(scene, params, options, domain)
+    for w in warnings_:
+        print(f"{scene.name}: warning: {w}", file=sys.stderr, flush=True)
     model = scene.build(scene, domain, params, options)
     stepper = Stepper(model, scene.stepper_options(options), solver=solver)
     snaps = Snapshots(times)
@@ -47,7 +80,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe(),
-            "discretisation": scene.discretisation}
+            "discretisation": scene.discretisation, "warnings": warnings_}
     status, message = "complete", ""
     try:
         stepper.run(t_end, trackers)
@@ -69,6 +102,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                 stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
                        "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,
                        "over_time_error": stepper.stats.over_time_error,
+                       "first_order_steps": stepper.stats.first_order_steps,
                        "rejection_reasons": dict(stepper.stats.reasons)},
                 totals=snaps.totals)
     result = Result(x=domain.x, t=np.array(snaps.t),

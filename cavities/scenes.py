@@ -87,7 +87,7 @@ class Scene:
 
     def stepper_options(self, opts):
         """The scene's step control with any ``tol``/``dt_max``/... options applied."""
-        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol", "time_atol")
+        over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol", "time_atol", "time_order")
                 if opts.get(k) is not None}
         return self.stepper.replace(**over)
 
@@ -97,7 +97,10 @@ _STEP_OPTIONS = {
     "dt_max": Option(None, Range(0.0, math.inf, open_lo=True), "largest time step"),
     "max_change": Option(None, Range(1e-6, 1.0), "largest change of a field per step"),
     "time_rtol": Option(None, Range(1e-6, 10.0),
-                        "local time error allowed, relative to the change per step (formation: 0.1)"),
+                        "local time error allowed, relative to the change per step (formation: 0.006 with BDF2; "
+                        "growth-rate error about 0.7 time_rtol with backward Euler, 1.4 time_rtol with BDF2)"),
+    "time_order": Option(None, Range(1, 2, integer=True),
+                         "1: backward Euler, 2: variable-step BDF2 (backward Euler on a piston-mapped domain)"),
     "time_atol": Option(None, Range(0.0, 1.0),
                         "absolute floor of the local time error (default 1e-13); keep it above the "
                         "round-off drift of a step (~1e-13) and below the noise amplitude"),
@@ -220,6 +223,8 @@ SCENES: Dict[str, Scene] = {}
 
 #: the potentials are the derivatives of the discrete energy (docs/numerics.md, 2026-12-18)
 GRADIENT_FLOW = "gradient-flow-1"
+#: the same, with BDF2 (time_order 2, time_rtol 0.006) as the formation scene's default
+GRADIENT_FLOW_BDF2 = "gradient-flow-1+bdf2"
 
 
 def _register(scene):
@@ -291,8 +296,9 @@ _register(Scene(
     domain=lambda n, o: domains.Periodic1D(n, o["length"]),
     options={"length": Option(1.0, Range(0.0, 100.0, open_lo=True),
                               "domain length L (thesis: 1); a shorter periodic cell holds fewer cavities"),
-             "amplitude": Option(5e-14, Range(0.0, 0.5, open_lo=True),
-                                "max |nu| of the initial noise (3.1); 5e-14 puts the separation at t ~ 0.006 (Fig 3.1)"),
+             "amplitude": Option(1e-10, Range(0.0, 0.5, open_lo=True),
+                                "max |nu| of the initial noise (3.1); 1e-10 (far above round-off: the pattern does "
+                                "not depend on the summation order) opens Fig 3.1's cavities at t ~ 0.0045"),
              "modes": Option(100, Range(1, 10**5, integer=True), "number of sinusoids in the noise"),
              "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
              "stop": Option("t_end", Choice(("t_end", "formed", "steady")),
@@ -300,9 +306,9 @@ _register(Scene(
              "steady_rate": Option(1e-4, POSITIVE, "steady state: max |d field/dt| below this for 5 steps"),
              **_STEP_OPTIONS},
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0), stop=_formation_stop,
-    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.1, tol=1e-5,
+    stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.006, time_order=2, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_formation, discretisation=GRADIENT_FLOW,
+    build=_build_formation, discretisation=GRADIENT_FLOW_BDF2,
 ))
 
 

@@ -81,6 +81,14 @@ class StepperOptions:
     time_atol: float = 1e-13
     #: halve a sweep's update while it leaves the admissible set (instead of rejecting the step)
     damping: bool = False
+    #: 1: backward Euler; 2: variable-step BDF2 (backward Euler for the first two steps and after
+    #: a restart; see ``Stepper._order``)
+    time_order: int = 1
+    #: BDF2 only: take a backward Euler step after a step in which a cell crossed a switch of
+    #: the model (J = 1).  Off by default: on the Fig 3.1 run it doubled the sweeps (2464
+    #: against 1150 at time_rtol 0.008) for the same energy law; the error estimate already
+    #: shrinks the steps across the switch (docs/numerics.md)
+    restart_on_switch: bool = False
 
     def __post_init__(self):
         check("dt0", self.dt0, POSITIVE)
@@ -95,6 +103,7 @@ class StepperOptions:
         if self.time_rtol is not None:
             check("time_rtol", self.time_rtol, Range(1e-6, 10.0))
         check("time_atol", self.time_atol, Range(0.0, 1.0))
+        check("time_order", self.time_order, Range(1, 2, integer=True))
 
     def replace(self, **kw):
         d = asdict(self)
@@ -204,6 +213,8 @@ class Stats:
     damped: int = 0
     #: steps accepted on their last allowed attempt with a time error in (1, LAST_ATTEMPT_TIME_ERROR]
     over_time_error: int = 0
+    #: accepted steps taken by backward Euler (all of them with time_order 1)
+    first_order_steps: int = 0
     reasons: Dict[str, int] = field(default_factory=dict)
     wall: float = 0.0
     sweep_history: List[int] = field(default_factory=list)
@@ -217,6 +228,9 @@ class Stepper:
         self.t = 0.0
         self.dt = options.dt0
         self._previous = None  # (state, dt) of the last accepted step, for the predictor
+        self._previous2 = None  # the same for the step before it (BDF2)
+        self._nonsmooth = False  # the last accepted step crossed a switch (BDF2 falls back to BE)
+        self.order = 1  # the order of the current attempt
         self._error_shrink = options.shrink
 
     def _predict(self, dt):
@@ -254,16 +268,50 @@ class Stepper:
         raise first
 
     def _extrapolate(self, dt, now=None):
+        """The predictor: linear extrapolation of the last step, or (BDF2 steps) quadratic
+        extrapolation through the last three accepted states."""
         state0, dt_prev = self._previous
         now = self.model.get_state() if now is None else now
-        return {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
+        if self.order == 1:
+            return {k: now[k] + (dt / dt_prev) * (now[k] - state0[k]) for k in now}
+        state00, dt_prev2 = self._previous2
+        w0, w1, w2 = _quadratic_extrapolation_weights(dt, dt_prev, dt_prev2)
+        return {k: w0 * now[k] + w1 * state0[k] + w2 * state00[k] for k in now}
+
+    def _order(self):
+        """2 (BDF2) when asked for and the model takes it, with two earlier accepted steps
+        and no switch crossed in the last one; 1 (backward Euler) otherwise."""
+        o = self.options
+        ok = (o.time_order == 2 and getattr(self.model, "multistep", False)
+              and self._previous2 is not None and not (o.restart_on_switch and self._nonsmooth))
+        return 2 if ok else 1
+
+    def _set_time_discretisation(self, dt):
+        """Tell the model the transient weight and history of this attempt."""
+        m = self.model
+        if not hasattr(m, "set_history"):
+            return
+        if self.order == 1:
+            m.set_history(1.0, {})
+            return
+        now, (older, dt_prev) = m.get_state(), self._previous
+        w = dt / dt_prev
+        c = w * w / (1.0 + w) / dt
+        m.set_history((1.0 + 2.0 * w) / (1.0 + w), {k: c * (now[k] - older[k]) for k in m.transient_fields})
+
+    def _lte_weight(self, dt):
+        """The factor that turns |x - x_pred| into the local error estimate of this step."""
+        dt_prev = self._previous[1]
+        if self.order == 1:
+            return dt / (dt + dt_prev)
+        return _bdf2_error_weight(dt, dt_prev, self._previous2[1])
 
     def _time_error(self, dt, start, new, guess):
-        """Backward Euler's local error, dt/(dt + dt_prev) |x - x_pred|, over what is allowed."""
+        """The local error, ``_lte_weight`` |x - x_pred| (backward Euler: dt/(dt + dt_prev)),
+        over what is allowed."""
         o = self.options
-        dt_prev = self._previous[1]
         names = self.model.limited_fields()
-        lte = max(float(np.max(np.abs(new[k] - guess[k]))) for k in names) * dt / (dt + dt_prev)
+        lte = max(float(np.max(np.abs(new[k] - guess[k]))) for k in names) * self._lte_weight(dt)
         change = max(float(np.max(np.abs(new[k] - start[k]))) for k in names)
         self._error_parts = (lte, change)
         return lte / (o.time_atol + o.time_rtol * change)
@@ -283,7 +331,18 @@ class Stepper:
         if lte <= 0.0:
             return math.inf
         b, c = ERROR_TARGET * o.time_rtol * change, ERROR_TARGET * o.time_atol
-        return (b + math.sqrt(b * b + 4.0 * lte * c)) / (2.0 * lte)
+        if self.order == 1:
+            return (b + math.sqrt(b * b + 4.0 * lte * c)) / (2.0 * lte)
+        # BDF2: the error grows as dt^3, so f is the positive root of lte f^3 - b f - c = 0
+        # (Newton from above, where the cubic is increasing and convex)
+        f = max(math.sqrt(b / lte), (c / lte) ** (1.0 / 3.0)) * 1.5 + 1e-300
+        for _ in range(60):
+            g, dg = lte * f**3 - b * f - c, 3.0 * lte * f * f - b
+            step = g / dg
+            f -= step
+            if abs(step) <= 1e-12 * f:
+                break
+        return f
 
     def _reject_for_time_error(self, err, note=""):
         """Set the retry's step factor from the last time error (at most 0.9, at least 0.2)
@@ -295,6 +354,8 @@ class Stepper:
         """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence.
         ``last``: the step's last allowed attempt, after a time-error rejection (see ``step``)."""
         m, o = self.model, self.options
+        self.order = self._order()
+        self._set_time_discretisation(dt)  # from the accepted state, before update_old
         m.update_old()
         m.set_time(self.t + dt, dt)  # time-dependent coefficients (a moving piston) at the new time
         start = m.evolved_values()
@@ -324,7 +385,7 @@ class Stepper:
                 update = max(float(np.max(np.abs(new[k] - prev[k]))) for k in m.limited_fields())
                 err = self._time_error(dt, start, new, guess)
                 lte, step_change = self._error_parts
-                w = dt / (dt + self._previous[1])
+                w = self._lte_weight(dt)
                 if lte - 2.0 * w * update > o.time_atol + o.time_rtol * (step_change + 2.0 * update):
                     self._reject_for_time_error(err, f" (after {sweep} sweeps)")
             prev = new
@@ -372,7 +433,11 @@ class Stepper:
                         f"step from t = {self.t:.6g} failed {failures} times, last with dt = "
                         f"{dt:.3g}: {err}", self.t) from err
                 continue
-            self._previous = (saved, dt)
+            self._previous2, self._previous = self._previous, (saved, dt)
+            if o.restart_on_switch:
+                crossed = getattr(m, "crossed_switch", None)
+                self._nonsmooth = bool(crossed is not None and crossed(saved))
+            self.stats.first_order_steps += self.order == 1
             self.t = info.t
             self.stats.steps += 1
             self.stats.over_time_error += info.time_error > 1.0
@@ -411,6 +476,27 @@ class Stepper:
 
 class _NoConvergence(RuntimeError):
     pass
+
+
+def _quadratic_extrapolation_weights(dt, dt1, dt2):
+    """Weights (w0, w1, w2) of u(t_n), u(t_n - dt1), u(t_n - dt1 - dt2) in the quadratic through
+    them, at t_n + dt."""
+    t0, t1, t2 = -dt, -(dt + dt1), -(dt + dt1 + dt2)  # the nodes relative to t_n + dt
+    return (t1 * t2 / ((t0 - t1) * (t0 - t2)), t0 * t2 / ((t1 - t0) * (t1 - t2)),
+            t0 * t1 / ((t2 - t0) * (t2 - t1)))
+
+
+def _bdf2_error_weight(dt, dt1, dt2):
+    """K with BDF2's local error = K (x - x_pred) for the quadratic predictor (Milne's device):
+    for a constant third derivative, BDF2's error is -R/a with R = a dt^3/6 - c((dt + dt1)^3 -
+    dt^3)/6 (its residual on t^3/6; a = (1 + 2w)/(1 + w), c = w^2/(1 + w), w = dt/dt1), the
+    predictor's is -dt (dt + dt1)(dt + dt1 + dt2)/6, and K = e_bdf/(e_bdf - e_pred): 2/11 for
+    equal steps."""
+    w = dt / dt1
+    a, c = (1.0 + 2.0 * w) / (1.0 + w), w * w / (1.0 + w)
+    e_bdf = -(a * dt**3 - c * ((dt + dt1) ** 3 - dt**3)) / (6.0 * a)
+    e_pred = -dt * (dt + dt1) * (dt + dt1 + dt2) / 6.0
+    return e_bdf / (e_bdf - e_pred)
 
 
 # ---------------------------------------------------------------------------

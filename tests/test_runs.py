@@ -321,3 +321,16 @@ def test_a_step_whose_time_error_is_certain_to_fail_is_rejected_before_convergin
     assert st.stats.reasons == {"time error # > # (after # sweeps)": 1}
     assert st.stats.sweeps - sweeps < 20 + 10  # the converged attempt alone takes ~ 40 sweeps
     assert info.time_error < 1.0 and info.dt < 3e-3
+
+
+def test_an_under_resolved_interface_is_reported_before_the_run(capsys):
+    """Gamma = 1e-5 on 300 cells: sqrt(Gamma) = 0.0032 is 0.95 cells (the issue's example)."""
+    from cavities import scenes
+    scene, p, o, cells, *_ = scenes.setup("formation", "fig3_1", {"Gamma": 1e-5}, 300)
+    w = runner.resolution_warnings(scene, p, o, scene.domain(cells, o))
+    assert len(w) == 3 and "0.95 cells" in w[0] and "at least 633" in w[0]
+    scene, p, o, cells, *_ = scenes.setup("formation", "fig3_1", None, 500)
+    assert runner.resolution_warnings(scene, p, o, scene.domain(cells, o)) == []  # 5 cells
+    r = runner.run("gas-liquid", set_values={"Gamma": 1e-6}, cells=100, t_end=1e-6, progress=False)
+    assert "warning: the interface width sqrt(Gamma)" in capsys.readouterr().err
+    assert len(r.meta["warnings"]) == 1

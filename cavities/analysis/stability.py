@@ -463,3 +463,29 @@ def numerical_operator(k, p, cells=32, h=1e-20):
         for i in range(2):
             A[i, j] = 2.0 / cells * np.sum(r[i].imag / h * np.exp(-1j * k * x))
     return A, dx
+
+
+# ---------------------------------------------------------------------------
+# A run against the analysis
+# ---------------------------------------------------------------------------
+
+
+def measured_growth_rates(phi_g, times, p, length=1.0, band=0.9, max_mode=None):
+    """Growth rates of the Fourier modes of periodic, uniformly spaced ``phi_g`` snapshots
+    (shape (len(times), N)) between the first and last of ``times``, against the linear
+    stability analysis of the same grid (the 3-point symbols, :func:`linear_operator` with
+    dx = length/N): the modes whose semi-discrete rate is at least ``band`` times the largest.
+    The run must still be linear at the last time.  Returns ``{"n", "measured", "predicted",
+    "error"}`` (mode numbers, rates, relative errors measured/predicted - 1)."""
+    phi_g = np.asarray(phi_g, dtype=float)
+    N = phi_g.shape[1]
+    amplitude = np.abs(np.fft.rfft(phi_g - phi_g.mean(axis=1, keepdims=True), axis=1))
+    n = np.arange(1, amplitude.shape[1])
+    k = 2.0 * np.pi * n / length
+    predicted = np.linalg.eigvals(linear_operator(k, p, dx=length / N)).real.max(axis=-1)
+    near = predicted >= band * predicted.max()
+    if max_mode is not None:
+        near &= n <= max_mode
+    measured = np.log(amplitude[-1, 1:][near] / amplitude[0, 1:][near]) / (times[-1] - times[0])
+    return {"n": n[near], "measured": measured, "predicted": predicted[near],
+            "error": measured / predicted[near] - 1.0}
