@@ -59,3 +59,15 @@ def test_bdf2_formation_run_keeps_its_energy_law_and_takes_fewer_steps():
         E = r.series["energy"]
         assert np.diff(E).max() <= 1e-12 * np.abs(E).max(), o
     assert runs[2].meta["stats"]["steps"] < runs[1].meta["stats"]["steps"]
+
+
+def test_restart_on_switch_takes_a_backward_euler_step_after_a_cell_crosses_j_1():
+    sc, p, o, cells, _, _ = scenes.setup("formation", "fig3_1", {"length": 0.25, "amplitude": 1e-6}, 125)
+    counts = {}
+    for restart in (False, True):
+        m = sc.build(sc, sc.domain(cells, o), p, o)
+        st = Stepper(m, sc.stepper.replace(restart_on_switch=restart))
+        st.run(0.008)
+        counts[restart] = st.stats.first_order_steps
+    assert counts[False] == 2       # the first two steps only
+    assert counts[True] > 10        # every step after a crossing, through the opening
