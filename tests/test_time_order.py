@@ -58,6 +58,9 @@ def test_bdf2_formation_run_keeps_its_energy_law_and_takes_fewer_steps():
     for o, r in runs.items():
         E = r.series["energy"]
         assert np.diff(E).max() <= 1e-12 * np.abs(E).max(), o
+        first, last = r.meta["totals"][0], r.meta["totals"][-1]
+        for k in ("gas", "solid"):  # the history term integrates to the last step's change: zero
+            assert last[k] == pytest.approx(first[k], rel=0, abs=1e-12), (o, k)
     assert runs[2].meta["stats"]["steps"] < runs[1].meta["stats"]["steps"]
 
 
