@@ -75,19 +75,17 @@ class Model:
         self.time, self.step_dt = float(t), float(dt)
         self.factors = self.domain.map_factors(self.time, self.step_dt)
 
-    #: whether the model takes the second-order (BDF2) weights of set_history
-    @property
-    def multistep(self):
-        return not self.domain.mapped
-
-    def set_history(self, weight, history):
-        """The time discretisation of the next attempt: every transient term is
-        ``weight (u - u_old)/dt - history[u]`` (:meth:`transient`).  Backward Euler is
-        weight 1 and no history; variable-step BDF2 (the stepper's ``time_order=2``) is
-        weight (1 + 2w)/(1 + w) and history w^2/(1 + w) (u_old - u_older)/dt, w = dt/dt_old."""
+    def set_history(self, weight, c=0.0, older=None, dt=None, dt_old=None):
+        """The time discretisation of the next attempt, from the accepted state u_n (the
+        model's current values): every transient term is ``weight (u - u_n)/dt - H`` with
+        H = c (u_n - u_{n-1})/dt (:meth:`transient`; ``older`` holds u_{n-1}, ``dt_old`` the
+        step that led to u_n).  Backward Euler is weight 1, c = 0; variable-step BDF2 (the
+        stepper's ``time_order=2``) weight (1 + 2w)/(1 + w), c = w^2/(1 + w), w = dt/dt_old.
+        (On a piston-mapped domain H is part of the mapping source, :meth:`ThreePhaseModel._update_mapping`.)"""
         self._time_weight.setValue(weight)
+        self._multistep = None if c == 0.0 else (weight, c, older, dt, dt_old)
         for name, source in self._history.items():
-            source.setValue(history.get(name, 0.0))
+            source.setValue(c * (np.asarray(self.variables[name].value) - older[name]) / dt if c else 0.0)
 
     def crossed_switch(self, before):
         """Whether a cell crossed the tension switch J = 1 (phi = phi0, where damage switches
@@ -98,11 +96,6 @@ class Model:
         phi0 = self.params.phi0
         return bool(np.any((np.asarray(before["phi"]) > phi0) != (np.asarray(self.phi.value) > phi0)))
 
-    @property
-    def transient_fields(self):
-        """The fields with a transient term (the ones a multistep method keeps history of)."""
-        return tuple(self._history)
-
     # -- building -----------------------------------------------------------
     def transient(self, var):
         """The transient term of ``var``'s evolution equation, with the weight and history
@@ -110,8 +103,9 @@ class Model:
         if not hasattr(self, "_time_weight"):
             self._time_weight = self.coefficient(1.0)
             self._history = {}
-        if self.domain.mapped:  # backward Euler only: the piston terms use the old values (docs/numerics.md)
-            return fp.TransientTerm(var=var)
+            self._multistep = None
+        if self.domain.mapped:  # the history is in the mapping source (ThreePhaseModel._update_mapping)
+            return fp.TransientTerm(coeff=self._time_weight, var=var)
         self._history[var.name] = self.coefficient(0.0)
         return fp.TransientTerm(coeff=self._time_weight, var=var) - self._history[var.name]
 
@@ -689,14 +683,28 @@ class ThreePhaseModel(Model):
             if not flux.newton:  # NewtonFlux sets the advected velocity only with Newton terms
                 flux.velocity[name].setValue(-u)
         w = self._piston["w_left"]
-        # h rate/L* (old value) - w F/L*, F the flux relative to the piston through x* = 0
+        # the mapping source h rate/L* (old value) - w F/L*, F the flux relative to the piston
         old = {name: np.asarray(self.variables[name].old.value) for name in ("phi_g", "phi")}
-        self._piston["src"]["phi"].setValue(r / L * old["phi"] + w * r / L)
+        mapping = {name: r / L * h for name, h in old.items()}
+        if self._multistep is not None:
+            mapping = self._mapped_history(old)
+        self._piston["src"]["phi"].setValue(mapping["phi"] + w * r / L)
         a, b = np.asarray(self.phi_g.value), np.asarray(self.phi.value)
         F, F_a, F_b = self.piston_gas_flux(a, b, r)
         self._piston["c_g"].setValue(-w * F_a / L)
         self._piston["c_phi"].setValue(-w * F_b / L)
-        self._piston["src"]["phi_g"].setValue(r / L * old["phi_g"] - w * (F - F_a * a - F_b * b) / L)
+        self._piston["src"]["phi_g"].setValue(mapping["phi_g"] - w * (F - F_a * a - F_b * b) / L)
+
+    def _mapped_history(self, old):
+        """BDF2 on the physical amounts L* h: a (L h - L_n h_n) - c (L_n h_n - L_{n-1} h_{n-1}) =
+        dt L (the rest), so the transient term a (h - h_n)/dt takes the source
+        [a (L_n - L) h_n + c (L_n h_n - L_{n-1} h_{n-1})]/(L dt); with a = 1, c = 0 it is backward
+        Euler's r h_n/L.  The physical totals then follow BDF2 of the piston flux exactly."""
+        weight, c, older, dt, dt_old = self._multistep
+        L, L_n, _ = self.factors
+        L_older = self.domain.map_factors(self.time - dt - dt_old).L
+        return {name: (weight * (L_n - L) * h + c * (L_n * h - L_older * older[name])) / (L * dt)
+                for name, h in old.items()}
 
     def _update_homogeneous(self):
         if self.mapped:

@@ -100,7 +100,7 @@ _STEP_OPTIONS = {
                         "local time error allowed, relative to the change per step (formation: 0.006 with BDF2; "
                         "growth-rate error about 0.7 time_rtol with backward Euler, 1.4 time_rtol with BDF2)"),
     "time_order": Option(None, Range(1, 2, integer=True),
-                         "1: backward Euler, 2: variable-step BDF2 (backward Euler on a piston-mapped domain)"),
+                         "1: backward Euler, 2: variable-step BDF2"),
     "time_atol": Option(None, Range(0.0, 1.0),
                         "absolute floor of the local time error (default 1e-13); keep it above the "
                         "round-off drift of a step (~1e-13) and below the noise amplitude"),

@@ -279,11 +279,10 @@ class Stepper:
         return {k: w0 * now[k] + w1 * state0[k] + w2 * state00[k] for k in now}
 
     def _order(self):
-        """2 (BDF2) when asked for and the model takes it, with two earlier accepted steps
-        and no switch crossed in the last one; 1 (backward Euler) otherwise."""
+        """2 (BDF2) when asked for, with two earlier accepted steps (and, with
+        ``restart_on_switch``, no switch crossed in the last one); 1 (backward Euler) otherwise."""
         o = self.options
-        ok = (o.time_order == 2 and getattr(self.model, "multistep", False)
-              and self._previous2 is not None and not (o.restart_on_switch and self._nonsmooth))
+        ok = o.time_order == 2 and self._previous2 is not None and not (o.restart_on_switch and self._nonsmooth)
         return 2 if ok else 1
 
     def _set_time_discretisation(self, dt):
@@ -292,12 +291,11 @@ class Stepper:
         if not hasattr(m, "set_history"):
             return
         if self.order == 1:
-            m.set_history(1.0, {})
+            m.set_history(1.0)
             return
-        now, (older, dt_prev) = m.get_state(), self._previous
+        older, dt_prev = self._previous
         w = dt / dt_prev
-        c = w * w / (1.0 + w) / dt
-        m.set_history((1.0 + 2.0 * w) / (1.0 + w), {k: c * (now[k] - older[k]) for k in m.transient_fields})
+        m.set_history((1.0 + 2.0 * w) / (1.0 + w), w * w / (1.0 + w), older, dt, dt_prev)
 
     def _lte_weight(self, dt):
         """The factor that turns |x - x_pred| into the local error estimate of this step."""

@@ -175,6 +175,37 @@ def test_solid_is_conserved_and_fluid_leaves_by_4_5():
     assert abs(m.totals()["solid"] - solid0) < 3e-13 and np.max(np.abs(rows[:, 4])) < 1e-13
 
 
+def test_bdf2_on_the_piston_domain_balances_the_physical_totals():
+    """time_order=2 on the mapped domain: BDF2 acts on the physical amounts L* h, so per step
+    a (T_n+1 - T_n) - c (T_n - T_n-1) = dt w (4.5) for the gas and liquid totals T, and the
+    solid stays put (Model._mapped_history)."""
+    p, _ = preset("fig4_2")
+    p = p.replace(Mr=5.0, chi_gl=0.0, chi_gs=0.0, chi_gsl=0.0)
+    n = 24
+    dom = domains.PistonMapped1D(n, domains.PistonSchedule.advance_hold_retract(2e-2, 0.2))
+    phi_g = 0.2 + 0.05 * np.cos(np.pi * dom.x)
+    m = models.ThreePhaseModel(dom, p, {}, phi_g, np.full(n, 0.47))
+    solid0 = m.totals()["solid"]
+    bal = _Balances(m)
+    orders, dts = [], []
+
+    class _Order(Tracker):
+        def after_step(self, stepper, info):
+            orders.append(stepper.order)
+            dts.append(info.dt)
+
+    st = Stepper(m, StepperOptions(dt0=0.05, dt_max=0.2, tol=1e-10, time_order=2))
+    st.run(2.0, [bal, _Order()])
+    rows = np.array(bal.rows)
+    assert orders[:2] == [1, 1] and set(orders[2:]) == {2} and len(rows) >= 10
+    for i in range(2, len(rows)):
+        w = dts[i] / dts[i - 1]
+        a, c = (1 + 2 * w) / (1 + w), w * w / (1 + w)
+        for k, flux in ((0, 1), (2, 3)):  # gas, liquid
+            assert a * rows[i, k] - c * rows[i - 1, k] == pytest.approx(rows[i, flux], rel=1e-7, abs=1e-14)
+    assert abs(m.totals()["solid"] - solid0) < 3e-13
+
+
 # -- the matrix follows coefficients changed between steps (FiPy stencil caching) -------
 def _matrix(model, t, dt):
     model.set_time(t, dt)
