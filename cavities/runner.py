@@ -18,18 +18,6 @@ from .results import Result
 from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper
 
 
-#: the interfacial coefficient(s) that set each scene's interface width sqrt(Gamma)
-def _interface_coefficients(scene, params, options):
-    if scene.name == "gas-liquid":
-        return {"Gamma": params.Gamma}
-    if scene.name == "liquid-solid":
-        return {"Gamma2": params.Gamma2}
-    if scene.name == "rigid-imbibition":
-        return {"Gamma_prime": scenes_mod.rigid_groups(params, options)[1]}
-    return {k: v for k, v in (("Gamma1", params.Gamma1), ("Gamma2", params.Gamma2),
-                              ("Gamma3", params.Gamma3)) if v > 0}
-
-
 #: an interface narrower than this many cells is reported before the run
 MIN_INTERFACE_CELLS = 2.0
 
@@ -39,7 +27,8 @@ def resolution_warnings(scene, params, options, domain):
     MIN_INTERFACE_CELLS of the smallest cell (the results then depend on the grid)."""
     dx = float(np.min(np.asarray(domain.mesh.cellVolumes))) ** (1.0 / domain.dim)
     out = []
-    for name, value in _interface_coefficients(scene, params, options).items():
+    coefficients = scene.interfaces(params, options) if scene.interfaces else {}
+    for name, value in coefficients.items():
         if value and value > 0 and np.sqrt(value) < MIN_INTERFACE_CELLS * dx:
             out.append(f"the interface width sqrt({name}) = {np.sqrt(value):.3g} is {np.sqrt(value) / dx:.2g} "
                        f"cells (dx = {dx:.3g}); below {MIN_INTERFACE_CELLS:g} cells the results depend on "

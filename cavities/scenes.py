@@ -65,6 +65,9 @@ class Scene:
     #: by an older discretisation of the same equations are recomputed, not reused.  None: the
     #: original one (unchanged for the rigid scene).
     discretisation: Optional[str] = None
+    #: optional ``interfaces(params, options) -> {name: Gamma}``: the interfacial coefficients
+    #: whose sqrt sets the interface widths (a run warns when the mesh does not resolve them)
+    interfaces: Optional[Callable] = None
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -219,6 +222,10 @@ def _formation_stop(domain, params, options):
     return None
 
 
+def _three_phase_interfaces(p):
+    return {k: v for k, v in (("Gamma1", p.Gamma1), ("Gamma2", p.Gamma2), ("Gamma3", p.Gamma3)) if v > 0}
+
+
 SCENES: Dict[str, Scene] = {}
 
 #: the potentials are the derivatives of the discrete energy (docs/numerics.md, 2026-12-18)
@@ -245,7 +252,7 @@ _register(Scene(
     cells=500, t_end=0.1,
     times=(0.0, 1e-5, 2e-5, 4e-5, 1e-4, 1e-3, 1e-2, 0.1),
     stepper=StepperOptions(dt0=1e-8, dt_max=1e-3, max_change=0.5),
-    build=_build_gas_liquid, discretisation=GRADIENT_FLOW,
+    build=_build_gas_liquid, discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma": p.Gamma},
 ))
 
 _register(Scene(
@@ -268,7 +275,7 @@ _register(Scene(
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
     build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
-    discretisation=GRADIENT_FLOW,
+    discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma2": p.Gamma2},
 ))
 
 _register(Scene(
@@ -284,7 +291,7 @@ _register(Scene(
              **_STEP_OPTIONS},
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
-    build=_build_rigid,
+    build=_build_rigid, interfaces=lambda p, o: {"Gamma_prime": rigid_groups(p, o)[1]},
 ))
 
 
@@ -308,7 +315,7 @@ _register(Scene(
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0), stop=_formation_stop,
     stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.006, time_order=2, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_formation, discretisation=GRADIENT_FLOW_BDF2,
+    build=_build_formation, discretisation=GRADIENT_FLOW_BDF2, interfaces=lambda p, o: _three_phase_interfaces(p),
 ))
 
 
@@ -396,7 +403,7 @@ _register(Scene(
     t_end_from_options=_collapse_t_end, times_from_options=_collapse_times,
     stepper=StepperOptions(dt0=1e-4, dt_max=1e6, max_change=0.3, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_collapse, discretisation=GRADIENT_FLOW,
+    build=_build_collapse, discretisation=GRADIENT_FLOW, interfaces=lambda p, o: _three_phase_interfaces(p),
 ))
 
 def get(name) -> Scene:
