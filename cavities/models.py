@@ -64,6 +64,7 @@ class Model:
         self.mesh = domain.mesh
         self.variables: Dict[str, fp.CellVariable] = {}
         self._fluxes = []
+        self.flux = {}  # {evolved field: its NewtonFlux}, for the dissipation
         self.equation = None
         self.time, self.step_dt = 0.0, 0.0
         self.factors = domain.map_factors(0.0)
@@ -122,6 +123,7 @@ class Model:
         flux = NewtonMobilityFlux(phi, mu, mobility, scale=scale, advection=advection,
                                   newton=self.options.get("newton_mobility", True))
         self._fluxes.append(flux)
+        self.flux[phi.name] = flux
         return flux.term
 
     # -- stepping -----------------------------------------------------------
@@ -228,9 +230,38 @@ class Model:
         """Domain integrals of the conserved quantities."""
         raise NotImplementedError
 
-    def energy(self) -> float:
-        """The discrete free energy of the current state (the one the potentials derive from)."""
+    def local_energy(self) -> np.ndarray:
+        """The local (non-gradient) free energy per unit volume of each cell."""
         raise NotImplementedError
+
+    def energy(self) -> float:
+        """The discrete free energy of the current state (the one the potentials derive from):
+        the local energy plus the gradient energies, the physical total on a mapped mesh."""
+        fields = {name: np.asarray(v.value) for name, v in self.variables.items()
+                  if name in self.potential_of or name == "d"}
+        local = float(np.sum(self.gradient_energy.volumes * self.local_energy()))
+        return self.factors.L * (local + self.gradient_energy.energy(fields, self.scale))
+
+    # -- the energy balance: dF/dt = -dissipation + boundary power (docs/numerics.md) --------
+    def dissipation(self) -> float:
+        """The rate at which the fluxes dissipate free energy, int grad mu . M grad mu, as the
+        interior-face sum s sum_f A_f d_f (D mu)^T M(phi_f) (D mu) of the discrete fluxes
+        (s = 1/L*^2 and times L* for the physical total on a mapped mesh).  Non-negative:
+        M is positive semi-definite."""
+        ge = self.gradient_energy
+        total = 0.0
+        for name, flux in self.flux.items():
+            faces = {n: ge.face_values(np.asarray(v.value)) for n, v in flux.fields.items()}
+            flow = sum(M * ge.differences(np.asarray(mu.value))
+                       for (M, _), mu in zip(flux.mobility(faces), flux.potentials))
+            conjugate = ge.differences(np.asarray(self.variables[self.potential_of[name]].value))
+            total += flux.scale * float(np.sum(ge.weights * conjugate * flow))
+        return self.factors.L * total
+
+    def boundary_power(self) -> float:
+        """The rate at which the boundaries do work on the system (imposed fluxes, a moving
+        wall): dF/dt = -dissipation + boundary_power.  Zero for a closed or periodic domain."""
+        return 0.0
 
 
 def _mu_equation(mu, homogeneous, capillary):
@@ -311,10 +342,8 @@ class GasLiquidModel(Model):
         e = physics.mixing_energy_derivatives(np.asarray(self.phi_g.value), 1.0, self.params)
         return {"mu_x": (e["a"], {"phi_g": e["aa"]})}
 
-    def energy(self):
-        a = np.asarray(self.phi_g.value)
-        local = float(np.sum(self.gradient_energy.volumes * physics.mixing_energy(a, 1.0, self.params)))
-        return local + self.gradient_energy.energy({"phi_g": a})
+    def local_energy(self):
+        return physics.mixing_energy(np.asarray(self.phi_g.value), 1.0, self.params)
 
     def fields(self):
         return {"phi_g": np.array(self.phi_g.value)}
@@ -378,11 +407,18 @@ class LiquidSolidModel(Model):
         h = e["b"] + self.mixing * mix["b"] + self.gradient_energy.damage_porosity_source(phi, d)
         return {"mu_p": (h, {"phi": e["bb"] + self.mixing * mix["bb"], "d": e["bd"]})}
 
-    def energy(self):
+    def local_energy(self):
         p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
-        e = self.mixing * physics.mixing_energy(np.zeros_like(phi), phi, p) + physics.mechanical_energy(phi, d, p)
-        return (float(np.sum(self.gradient_energy.volumes * e))
-                + self.gradient_energy.energy({"phi": phi, "d": d}))
+        return self.mixing * physics.mixing_energy(np.zeros_like(phi), phi, p) + physics.mechanical_energy(phi, d, p)
+
+    def boundary_power(self):
+        """The work of the through-flow: with the porosity flux Q0 at both ends and zero
+        gradients there, dF/dt = -dissipation + Q0 [g(0) - g(L)], g = (1 - phi) mu_p + e
+        (e the local energy; docs/numerics.md, "Energy balance"), from the boundary cells."""
+        phi = np.asarray(self.phi.value)
+        g = (1.0 - phi) * np.asarray(self.mu_p.value) + self.local_energy()
+        sides = self.domain.boundary_weights("left") + self.domain.boundary_weights("right")
+        return -self.params.Q0 * float(np.sum(self.gradient_energy.volumes * sides * g))
 
     def fields(self):
         phi, d = np.array(self.phi.value), np.array(self.d.value)
@@ -434,13 +470,20 @@ class RigidModel(Model):
         mu_g, mu_l, dmu_g, dmu_l = physics.rigid_potentials(S, self.chi_prime)
         return {"mu": (Mr * mu_g - mu_l, {"S_g": Mr * dmu_g - dmu_l})}
 
-    def energy(self):
-        """The energy whose derivative mu is (:func:`~cavities.physics.rigid_energy`) with the
-        interfacial part (Mr + 1) Gamma'/2 |grad S|^2: a Lyapunov function of the run when
-        Q0 = 0 (the imposed flow does work otherwise)."""
-        S = np.asarray(self.S.value)
-        local = physics.rigid_energy(S, self.chi_prime, self.params.Mr)
-        return float(np.sum(self.gradient_energy.volumes * local)) + self.gradient_energy.energy({"S_g": S})
+    def local_energy(self):
+        """The energy whose derivative mu is (:func:`~cavities.physics.rigid_energy`; the
+        interfacial part is (Mr + 1) Gamma'/2 |grad S|^2): a Lyapunov function of the run when
+        Q0 = 0 (the imposed flow does work otherwise, :meth:`boundary_power`)."""
+        return physics.rigid_energy(np.asarray(self.S.value), self.chi_prime, self.params.Mr)
+
+    def boundary_power(self):
+        """The work of the imposed flow: liquid only in at the left (S flux 0), the mixture out
+        by advection at the right (S flux (Q0/phi0) S), zero gradients at both ends, so
+        dF/dt = -dissipation + (Q0/phi0) [e(0) - S(0) mu(0) - e(L)] (docs/numerics.md)."""
+        S, mu, e = np.asarray(self.S.value), np.asarray(self.mu.value), self.local_energy()
+        dom = self.domain
+        per_cell = dom.boundary_weights("left") * (e - S * mu) + dom.boundary_weights("right") * e
+        return -self.params.Q0 / self.params.phi0 * float(np.sum(self.gradient_energy.volumes * per_cell))
 
     def fields(self):
         return {"S_g": np.array(self.S.value)}
@@ -610,7 +653,6 @@ class ThreePhaseModel(Model):
         if self.mapped:  # the mapping velocity, set each step, shares the flux's convection term
             advect = np.zeros((domain.dim, self.mesh.numberOfFaces))
         terms = []
-        self.flux = {}
         for var, mobility in ((phi_g, gas), (phi, porosity)):
             flux = NewtonFlux(unknowns, [mu_x, mu_p], mobility,
                               newton=self.options.get("newton_mobility", True),
@@ -637,12 +679,29 @@ class ThreePhaseModel(Model):
         return {"mu_x": (e["a"], {"phi_g": e["aa"], "phi": e["ab"]}),
                 "mu_p": (e["b"] + extra, {"phi_g": e["ab"], "phi": e["bb"], "d": e["bd"]})}
 
-    def energy(self):
-        """The discrete free energy (2.17) of the current state, physical total (L* times the
-        mapped integral on a piston-mapped mesh): the energy whose derivatives mu_x, mu_p are."""
+    def local_energy(self):
+        """The local part of the free energy (2.17) (:func:`~cavities.physics.bulk_energy`);
+        :meth:`energy` adds the gradient energies, L* times the mapped integral on a
+        piston-mapped mesh: the energy whose derivatives mu_x, mu_p are."""
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
-        local = float(np.sum(self.gradient_energy.volumes * physics.bulk_energy(a, b, d, self.params)))
-        return self.factors.L * (local + self.gradient_energy.energy({"phi_g": a, "phi": b, "d": d}, self.scale))
+        return physics.bulk_energy(a, b, d, self.params)
+
+    def boundary_power(self):
+        """On a piston-mapped domain, the work of the piston (physical frame, piston at X_p
+        moving at r, zero gradients there): the domain loses r e(X_p), and the fluxes through
+        it, j_g = F + r phi_g (F the gas flux relative to the piston, (4.5a)) and
+        j_phi = r (phi - 1) (no solid crosses), carry mu_x j_g + mu_p j_phi in, so
+        dF/dt = -dissipation + r [mu_x phi_g + mu_p (phi - 1) - e] + mu_x F at X_p
+        (docs/numerics.md, "Energy balance").  Periodic or closed: zero.  (Through-flow Q0 on
+        a bounded domain, which no scene uses, is not derived: NaN.)"""
+        if not self.mapped:
+            return 0.0 if (self.params.Q0 == 0 or getattr(self.domain, "periodic", False)) else float("nan")
+        r = self.factors.rate
+        cell = int(np.argmax(self._piston["w_left"] != 0))
+        a, b = np.asarray(self.phi_g.value)[cell], np.asarray(self.phi.value)[cell]
+        mu_x, mu_p = np.asarray(self.mu_x.value)[cell], np.asarray(self.mu_p.value)[cell]
+        F = self.piston_gas_flux(a, b, r)[0]
+        return float(r * (mu_x * a + mu_p * (b - 1.0) - self.local_energy()[cell]) + mu_x * F)
 
     # -- piston-mapped domain (§4.1.1) ----------------------------------------------
     def _piston_terms(self, var):

@@ -168,10 +168,12 @@ def rigid_mixing_energy(S, chi_prime):
 
 
 def rigid_energy(S, chi_prime, Mr):
-    """Mr S log S + (1-S) log(1-S) + chi'(Mr S - (Mr+1) S^2/2): the local energy whose
-    derivative is Mr mu_g - mu_l of (2.55)-(2.56) (up to a constant), the potential of the
-    rigid model; for Mr = 1 it is the regular solution :func:`rigid_mixing_energy`."""
-    return Mr * _xlogx(S) + _xlogx(1.0 - S) + chi_prime * (Mr * S - 0.5 * (Mr + 1.0) * S**2)
+    """Mr S log S + (1-S) log(1-S) - (Mr-1) S + chi'(Mr S - (Mr+1) S^2/2): the local energy
+    whose derivative is exactly Mr mu_g - mu_l of (2.55)-(2.56), the potential of the rigid
+    model (the linear term, which a closed run's conserved gas makes a constant, matters for
+    the energy balance of the through-flow); for Mr = 1 it is the regular solution
+    :func:`rigid_mixing_energy`."""
+    return Mr * _xlogx(S) + _xlogx(1.0 - S) - (Mr - 1.0) * S + chi_prime * (Mr * S - 0.5 * (Mr + 1.0) * S**2)
 
 
 def rigid_potentials(S, chi_prime):

@@ -2,7 +2,9 @@
 
 ``result.npz`` holds ``x`` (cell centres), ``t`` (snapshot times), one array
 per field of shape ``(len(t), N)`` and the per-step series (``energy_t``, ``energy``:
-the discrete free energy after every accepted step, the physical total on a mapped domain); ``result.json`` holds the parameters, the
+the discrete free energy after every accepted step, the physical total on a mapped domain;
+``energy_dissipation``, ``energy_power``: the two rates of its balance dF/dt = -dissipation
++ boundary power at the same states); ``result.json`` holds the parameters, the
 scene and its options, resolution, package version, wall time, step statistics
 and the run status (``complete``, ``steady`` or ``failed`` with the message).
 A figure is re-plotted from these two files alone.
@@ -23,7 +25,7 @@ from . import __version__
 FINISHED = ("complete", "steady", "formed")
 
 #: arrays of result.npz that are per-step series, not snapshot fields
-SERIES = ("energy_t", "energy")
+SERIES = ("energy_t", "energy", "energy_dissipation", "energy_power")
 
 
 @dataclass
@@ -32,7 +34,7 @@ class Result:
     t: np.ndarray
     fields: Dict[str, np.ndarray]
     meta: Dict[str, Any] = field(default_factory=dict)
-    #: per-step series (``energy_t``, ``energy``), not snapshots
+    #: per-step series (:data:`SERIES`), not snapshots
     series: Dict[str, np.ndarray] = field(default_factory=dict)
 
     def __getitem__(self, name):

@@ -96,7 +96,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                 totals=snaps.totals)
     result = Result(x=domain.x, t=np.array(snaps.t),
                     fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta,
-                    series={"energy_t": np.array(energy.t), "energy": np.array(energy.energy)})
+                    series=energy.series())
     if out:
         result.save(out, fmt=fmt)
     if status == "interrupted":

@@ -32,6 +32,7 @@ from fipy.matrices.scipyMatrix import _ScipyMatrix
 
 from .models import InadmissibleState
 from .parameters import POSITIVE, Range, check
+from .results import SERIES
 
 
 #: A step whose Newton sweeps converged on its last allowed attempt, after a time-error
@@ -553,15 +554,37 @@ class Snapshots(Tracker):
 
 class Energy(Tracker):
     """The model's discrete free energy (``model.energy()``) at the start and after every
-    accepted step: the record of the energy law (a gradient flow's energy never rises)."""
+    accepted step: the record of the energy law (a gradient flow's energy never rises), with
+    the two rates of the energy balance dF/dt = -dissipation + boundary power
+    (``model.dissipation()``, ``model.boundary_power()``) at the same states, so that a run
+    with imposed fluxes or a moving wall can be checked against the work done on it."""
+
+    #: result.npz / checkpoint names of the series, in the order of :meth:`series`
+    NAMES = SERIES
 
     def __init__(self):
         self.t: List[float] = []
         self.energy: List[float] = []
+        self.dissipation: List[float] = []
+        self.power: List[float] = []
 
     def record(self, stepper):
+        m = stepper.model
         self.t.append(stepper.t)
-        self.energy.append(float(stepper.model.energy()))
+        self.energy.append(float(m.energy()))
+        self.dissipation.append(float(m.dissipation()))
+        self.power.append(float(m.boundary_power()))
+
+    def series(self) -> Dict[str, np.ndarray]:
+        return {name: np.array(v) for name, v in zip(self.NAMES, (self.t, self.energy, self.dissipation, self.power))}
+
+    def restore(self, data):
+        """Continue the record held in ``data`` (a checkpoint's arrays); rates missing from an
+        older checkpoint are NaN."""
+        self.t, self.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
+        nan = [float("nan")] * len(self.t)
+        self.dissipation = [float(v) for v in data["energy_dissipation"]] if "energy_dissipation" in data else nan
+        self.power = [float(v) for v in data["energy_power"]] if "energy_power" in data else list(nan)
 
     def start(self, stepper):
         if not self.t or self.t[-1] < stepper.t:
@@ -661,7 +684,7 @@ class Checkpoint(Tracker):
             state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
                          **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
         if self.energy is not None:
-            state.update(energy_t=np.array(self.energy.t), energy=np.array(self.energy.energy))
+            state.update(self.energy.series())
         tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
         np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
         os.replace(tmp, self.path)
@@ -681,7 +704,7 @@ class Checkpoint(Tracker):
         returns whether it held the snapshots) from ``path``."""
         data = np.load(path)
         if energy is not None and "energy_t" in data.files:
-            energy.t, energy.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
+            energy.restore({k: data[k] for k in Energy.NAMES if k in data.files})
         state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
         stepper.model.set_state(state)
         stepper.t = float(data["t"])

@@ -4,6 +4,10 @@
   (finite differences of the discrete energy, cell by cell);
 * the energy recorded after every accepted step (``result.npz``: ``energy_t``, ``energy``)
   never rises beyond round-off, through the nonlinear stage of each scene;
+* where fluxes cross the boundary (the through-flow of Figs 2.5 and 2.6, the Chapter 4
+  piston) the energy is not a Lyapunov function; its balance dF/dt = -dissipation + boundary
+  power (``Model.dissipation``, ``Model.boundary_power``, derived in docs/numerics.md) holds
+  instead, and in a closed domain the energy falls by exactly what the fluxes dissipate;
 * the Fig 3.1 cavities drain their solid (the old discretisation of the Korteweg stress held
   solid fractions of 0.02-0.04 in them in a spurious steady state, docs/numerics.md).
 """
@@ -52,8 +56,10 @@ def _fd_potentials(model, names):
     return out
 
 
-@pytest.mark.parametrize("kind", ["gas-liquid", "liquid-solid", "formation"])
+@pytest.mark.parametrize("kind", ["gas-liquid", "liquid-solid", "formation", "rigid"])
 def test_potentials_are_the_derivatives_of_the_discrete_energy(kind):
+    """Exactly, constants included: with fluxes through the boundary a constant in a potential
+    changes the energy's balance."""
     if kind == "formation":
         m = _formation_model()
         fields = {"phi_g": "mu_x", "phi": "mu_p"}
@@ -62,6 +68,12 @@ def test_potentials_are_the_derivatives_of_the_discrete_energy(kind):
         dom = domains.Periodic1D(40)
         m = models.GasLiquidModel(dom, p, o, _smooth(dom.x, 0.5, 0.3))
         fields = {"phi_g": "mu_x"}
+    elif kind == "rigid":
+        scene, p, o, *_ = scenes.setup("rigid-imbibition", None, None, 40)
+        chi, gam = scenes.rigid_groups(p, o)
+        dom = domains.Bounded1D(40)
+        m = models.RigidModel(dom, p, o | {"chi_prime": chi, "Gamma_prime": gam}, _smooth(dom.x, 0.5, 0.3))
+        fields = {"S_g": "mu"}
     else:
         scene, p, o, *_ = scenes.setup("liquid-solid", None, {"Gamma2": 2e-3}, 40)
         dom = domains.Bounded1D(40)
@@ -164,3 +176,45 @@ def test_formation_cavities_drain_their_solid(small_formation):
     assert inside.sum() >= 4
     assert (1 - phi[inside]).max() < 0.01
     assert phi_g.max() > 0.975
+
+
+# -- the energy balance -------------------------------------------------------------------
+def _balance(series, start=0):
+    """(F - F_start, the trapezoidal integral of -dissipation + power from start, the
+    integrals of |dissipation| and |power|) over the record from index ``start``."""
+    t, F = series["energy_t"][start:], series["energy"][start:]
+    D, W = series["energy_dissipation"][start:], series["energy_power"][start:]
+    assert np.all(D >= 0)  # the mobility is positive semi-definite
+    rate = -D + W
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * np.diff(t) * (rate[1:] + rate[:-1]))])
+    return F - F[0], integral, np.trapezoid(D, t), np.trapezoid(np.abs(W), t)
+
+
+@pytest.mark.parametrize("scene, t_end", [("liquid-solid", 0.2), ("rigid-imbibition", 0.1)])
+def test_the_through_flow_balances_the_energy(scene, t_end):
+    """Figs 2.5 and 2.6 at their own resolution, into the transient: the energy changes by the
+    work of the imposed flow less the dissipation (measured: 0.3 % and 0.2 % of the terms at
+    500 cells, 1.3 % for rigid imbibition at 100: the boundary values' O(dx))."""
+    r = runner.run(scene, t_end=t_end, progress=False)
+    dF, integral, dissipated, work = _balance(r.series)
+    assert work > 0.3 * (work + dissipated)  # the boundary term is a large part of the balance
+    assert np.max(np.abs(dF - integral)) < 0.01 * (work + dissipated)
+
+
+def test_the_piston_work_balances_the_energy():
+    """Chapter 4's piston (Fig 4.2's preset, 500 cells), from t = 2 (after the initial relaxation
+    of the bubble's profile, when dissipation is 1e-3 of the piston's power) to t = 50: the
+    energy rises by the work of the piston (measured: to 0.2 %; 4 % at 200 cells, 11 % at 100)."""
+    r = runner.run("collapse", t_end=50.0, times=(0.0, 50.0), progress=False)
+    t = r.series["energy_t"]
+    dF, integral, dissipated, work = _balance(r.series, start=int(np.searchsorted(t, 2.0)))
+    assert dF[-1] > 0.5 * work > 0  # the piston does work on the system
+    assert abs(dF[-1] - integral[-1]) < 0.01 * work
+
+
+def test_a_closed_run_loses_what_it_dissipates(small_formation):
+    """Periodic Fig 3.1 quarter domain through the opening: F falls by the integral of the
+    dissipation (measured: to 0.15 % of it)."""
+    dF, integral, dissipated, work = _balance(small_formation.series)
+    assert work == 0.0
+    assert np.max(np.abs(dF - integral)) < 0.005 * dissipated

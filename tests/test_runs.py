@@ -16,7 +16,7 @@ def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
     r = runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
                    out=str(tmp_path), fmt="xdmf", progress=False)
     with np.load(tmp_path / "result.npz") as data:
-        assert set(data.files) == {"x", "t", "S_g", "energy_t", "energy"}
+        assert set(data.files) == {"x", "t", "S_g", "energy_t", "energy", "energy_dissipation", "energy_power"}
         assert data["S_g"].shape == (3, 40)
         # the energy after every accepted step, from t = 0
         assert data["energy_t"][0] == 0.0 and data["energy_t"][-1] == pytest.approx(0.02)
