@@ -64,6 +64,8 @@ def build_parser():
     r.add_argument("--times")
     r.add_argument("--out", default="run")
     r.add_argument("--format", choices=("npz", "xdmf"), default="npz")
+    r.add_argument("--precision", choices=("double", "single"), default="double",
+                   help="storage precision of the fields in result.npz (single: float32)")
     r.add_argument("--checkpoint", help="checkpoint file (.npz) written during the run")
     r.add_argument("--resume", action="store_true", help="continue from --checkpoint")
     r.add_argument("--quiet", action="store_true", help="no progress line")
@@ -170,7 +172,7 @@ def main(argv=None):
             from . import runner
             res = runner.run(args.scene, preset=args.preset, set_values=_set_pairs(args.set),
                              cells=args.cells, t_end=args.t_end, times=_times(args.times),
-                             out=args.out, fmt=args.format, progress=not args.quiet,
+                             out=args.out, fmt=args.format, precision=args.precision, progress=not args.quiet,
                              checkpoint=args.checkpoint, resume=args.resume)
             m = res.meta
             print(json.dumps({"out": args.out, "status": m["status"], "t_reached": m["t_reached"],

@@ -43,10 +43,10 @@ QUICK = dict(cells=500, set_values={"snapshots": 41})
 QUICK_DELTA_STAR = 0.27
 
 
-def _case(name, quick, delta_star, **values):
+def _case(name, quick, delta_star, precision="double", **values):
     q = QUICK if quick else FULL
     return Case(name, "collapse", dict(q["set_values"], delta_star=float(delta_star), **values),
-                cells=q["cells"])
+                cells=q["cells"], precision=precision)
 
 
 # -- shared diagnostics ---------------------------------------------------------------
@@ -486,16 +486,19 @@ def fig4_7_delta_star(D, chi_gs, phi0=0.5, Delta_g0=0.18, margin=0.03):
 def _cases_4_7(quick):
     q = FIG4_7_QUICK if quick else FIG4_7
     star = (lambda D, c: q["delta_star"]) if "delta_star" in q else fig4_7_delta_star
+    # ~100 runs of 125 snapshots: float32 fields (the plot reads thresholds and means; 16 MB
+    # compressed instead of 192 MB of float64)
+    precision = "double" if quick else "single"
     cases = []
     for c in q["a"]["chi_gs"]:
         for D in q["a"]["D"]:
             for g in q["a"]["chi_gsl"]:
-                cases.append(_case("a:" + _name(D, c, chi_gsl=g), quick, star(D, c),
+                cases.append(_case("a:" + _name(D, c, chi_gsl=g), quick, star(D, c), precision,
                                    D=D, chi_gs=c, chi_gsl=g))
     for gl in q["b"]["chi_gl"]:
         for D in q["b"]["D"]:
             for c in q["b"]["chi_gs"]:
-                cases.append(_case("b:" + _name(D, c, chi_gl=gl), quick, star(D, c),
+                cases.append(_case("b:" + _name(D, c, chi_gl=gl), quick, star(D, c), precision,
                                    D=D, chi_gs=c, chi_gl=gl))
     return cases
 

@@ -31,6 +31,9 @@ class Case:
     t_end: float = None
     times: tuple = None
     preset: str = None  # None: the scene's own preset
+    #: storage precision of the saved fields (``cavities.results.PRECISIONS``): "single" for
+    #: large sweeps whose figures read thresholds and means (Fig 4.7)
+    precision: str = "double"
 
 
 @dataclass(frozen=True)

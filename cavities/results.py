@@ -24,6 +24,11 @@ from . import __version__
 #: statuses of a run that ended as asked (at t_end, at steady state, when cavities formed)
 FINISHED = ("complete", "steady", "formed")
 
+#: storage precision of the snapshot fields in result.npz: "double" (float64, the default) or
+#: "single" (float32: a tenth of the size once compressed, for sweeps whose figures read
+#: thresholds and means; x, t and the series stay float64)
+PRECISIONS = {"double": np.float64, "single": np.float32}
+
 #: arrays of result.npz that are per-step series, not snapshot fields
 SERIES = ("energy_t", "energy", "energy_dissipation", "energy_power")
 
@@ -44,10 +49,15 @@ class Result:
     def final(self):
         return {k: v[-1] for k, v in self.fields.items()}
 
-    def save(self, out, fmt="npz"):
+    def save(self, out, fmt="npz", precision="double"):
+        """Write ``result.npz`` (compressed, the fields at ``precision``: :data:`PRECISIONS`)
+        and ``result.json`` (and ``result.xdmf`` for ``fmt="xdmf"``) into ``out``."""
+        check_precision(precision)
         os.makedirs(out, exist_ok=True)
-        np.savez(os.path.join(out, "result.npz"), x=self.x, t=self.t, **self.fields, **self.series)
-        meta = dict(self.meta, version=__version__, fields=sorted(self.fields))
+        dtype = PRECISIONS[precision]
+        fields = {k: np.asarray(v).astype(dtype, copy=False) for k, v in self.fields.items()}
+        np.savez_compressed(os.path.join(out, "result.npz"), x=self.x, t=self.t, **fields, **self.series)
+        meta = dict(self.meta, version=__version__, fields=sorted(self.fields), precision=precision)
         with open(os.path.join(out, "result.json"), "w") as fh:
             json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
         if fmt == "xdmf":
@@ -63,6 +73,12 @@ class Result:
         x, t = arrays.pop("x"), arrays.pop("t")
         series = {k: arrays.pop(k) for k in SERIES if k in arrays}
         return cls(x=x, t=t, fields=arrays, meta=meta, series=series)
+
+
+def check_precision(precision):
+    if precision not in PRECISIONS:
+        from .parameters import ParameterError
+        raise ParameterError(f"precision = {precision!r} is not allowed; allowed: {', '.join(PRECISIONS)}")
 
 
 def _jsonable(obj):

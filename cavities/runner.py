@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from . import scenes as scenes_mod
-from .results import Result
+from .results import Result, check_precision
 from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper
 
 
@@ -37,13 +37,16 @@ def resolution_warnings(scene, params, options, domain):
 
 
 def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
-        out=None, fmt="npz", progress=True, checkpoint=None, resume=False, solver=None):
-    """Run a scene and return its :class:`~cavities.results.Result` (saved to ``out`` if given).
+        out=None, fmt="npz", progress=True, checkpoint=None, resume=False, solver=None,
+        precision="double"):
+    """Run a scene and return its :class:`~cavities.results.Result` (saved to ``out`` if given,
+    its fields at ``precision``, :data:`cavities.results.PRECISIONS`).
 
     ``checkpoint``: path of an ``.npz`` checkpoint written during the run;
     ``resume=True`` continues from it when it exists."""
     scene, params, options, cells, t_end, times = scenes_mod.setup(
         scene_name, preset, set_values, cells, t_end, times)
+    check_precision(precision)
     wall0 = time.perf_counter()
     domain = scene.domain(cells, options)
     warnings_ = resolution_warnings(scene, params, options, domain)
@@ -98,7 +101,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                     fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta,
                     series=energy.series())
     if out:
-        result.save(out, fmt=fmt)
+        result.save(out, fmt=fmt, precision=precision)
     if status == "interrupted":
         raise KeyboardInterrupt(message + (f"; results so far saved in {out}" if out else ""))
     if status == "failed":

@@ -119,7 +119,8 @@ def run_case(spec, out):
     shutil.rmtree(partial, ignore_errors=True)
     try:
         res = runner.run(spec["scene"], preset=spec.get("preset"), set_values=spec["set_values"], cells=spec["cells"],
-                         t_end=spec["t_end"], times=spec["times"], out=partial, progress=False)
+                         t_end=spec["t_end"], times=spec["times"], out=partial, progress=False,
+                         precision=spec.get("precision", "double"))
         status, message = res.meta["status"], ""
     except RunFailed as err:  # runner saved the partial results with status failed
         status, message = "failed", str(err).replace(partial, out)
@@ -133,7 +134,8 @@ def run_case(spec, out):
 # -- parent side ------------------------------------------------------------------
 def _spec(case):
     return {"scene": case.scene, "preset": case.preset, "set_values": dict(case.set_values), "cells": case.cells,
-            "t_end": case.t_end, "times": None if case.times is None else tuple(case.times)}
+            "t_end": case.t_end, "times": None if case.times is None else tuple(case.times),
+            "precision": getattr(case, "precision", "double")}
 
 
 def _validate(cases):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cavities import cli, runner, scenes
+from cavities.parameters import ParameterError
 from cavities.results import Result
 from cavities.stepper import Checkpoint, RunFailed, Stepper
 
@@ -334,3 +335,22 @@ def test_an_under_resolved_interface_is_reported_before_the_run(capsys):
     r = runner.run("gas-liquid", set_values={"Gamma": 1e-6}, cells=100, t_end=1e-6, progress=False)
     assert "warning: the interface width sqrt(Gamma)" in capsys.readouterr().err
     assert len(r.meta["warnings"]) == 1
+
+
+def test_single_precision_storage_keeps_the_fields_to_float32(tmp_path):
+    """--precision single: the fields stored as float32 (the saved file is compressed), x, t
+    and the energy series as float64; the stored fields are the run's to float32 rounding."""
+    r = runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.02), out=str(tmp_path),
+                   progress=False, precision="single")
+    back = Result.load(str(tmp_path))
+    assert back.meta["precision"] == "single"
+    assert back["S_g"].dtype == np.float32 and back.t.dtype == np.float64
+    assert back.series["energy"].dtype == np.float64
+    np.testing.assert_allclose(back["S_g"], r["S_g"], rtol=1e-7, atol=0)
+    assert not np.array_equal(back["S_g"].astype(float), r["S_g"])  # really rounded
+
+
+def test_an_unknown_precision_stops_before_any_work(tmp_path):
+    with pytest.raises(ParameterError, match="precision = 'half' is not allowed; allowed: double, single"):
+        runner.run("rigid-imbibition", cells=40, t_end=0.02, out=str(tmp_path), progress=False, precision="half")
+    assert not any(tmp_path.iterdir())
