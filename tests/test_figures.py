@@ -31,15 +31,16 @@ def _check(summary, ref):
     if "front" in ref:
         np.testing.assert_allclose(summary["front"], ref["front"], atol=1e-3)
     if "snapshots" in ref:  # Fig 3.1: same states; count, mean size and packing fraction close
-        # The default noise (max 5e-14) is of the order of the assembly's round-off, which
-        # seeds the instability as much as the noise does: summing the same matrix entries
-        # in another order (2026-12-16) turned 10 cavities of mean width 0.0247 into 9 of
-        # 0.0275 at t = 0.006, packing 0.6911 -> 0.6907.  Hence +-1 cavity, 15 %, 2e-3.
+        # The noise (max 1e-10 since 2026-12-18) outgrows a step's round-off by ~1e3, so the
+        # pattern does not depend on the summation order (FiPy's own assembly gives the same
+        # cavities, sizes to 1e-4; with the old 5e-14 it turned 10 cavities into 9): the same
+        # count, the mean size to 2 % and the packing to 5e-4 (a changed step sequence moves
+        # them by the time error only).
         for got, want in zip(summary["snapshots"], ref["snapshots"]):
-            assert got["state"] == want["state"] and abs(got["count"] - want["count"]) <= 1
+            assert got["state"] == want["state"] and got["count"] == want["count"]
             if want["state"] == "cavities":
-                assert np.mean(got["sizes"]) == pytest.approx(np.mean(want["sizes"]), rel=0.15)
-                assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=2e-3)
+                assert np.mean(got["sizes"]) == pytest.approx(np.mean(want["sizes"]), rel=0.02)
+                assert got["packing_phi_s"] == pytest.approx(want["packing_phi_s"], abs=5e-4)
 
 
 @pytest.mark.parametrize("fig_id", ["fig2_4", "fig2_5", "fig2_6"])

@@ -120,13 +120,12 @@ def test_quick_fig3_2_matches_reference(quick_fig3_2):
 def test_full_fig3_2_matches_published_data(tmp_path):
     """Full Fig 3.2 (30 runs at N = 500 to t = 1, about 7 min on 2 cores) against
     figures/fig3_2.json: the same classified state at every grid point, the count of gas-rich
-    regions to +-1 and their total size to 5 %.  The noise (amplitude 5e-14) is of the order
-    of the round-off, so the pattern's details follow the summation order: between assembly
-    versions (2026-12-13 against 2026-12-16) 9 of the 30 counts moved by one (the mean size by
-    up to 18 %, as 1/count), the total size by at most 1.3 %, and no state changed
-    (docs/performance.md).  A change of the step sequence moves them further (the step control
-    of 2026-12-16, third session: 6 counts, two by 2, total size by 1 %), and the published
-    data are then remade."""
+    regions to +-1 and their total size to 5 %.  Since 2026-12-18 the noise (amplitude 1e-10)
+    is far above the round-off, so the pattern no longer follows the summation order (with
+    the old 5e-14, 9 of the 30 counts moved by one between assembly versions,
+    docs/performance.md); the margins now cover a changed step sequence (a BLAS or SuperLU
+    build that converges in other sweeps), and the published data are remade when the
+    discretisation changes (as on 2026-12-18: 18 counts moved)."""
     figures.make("fig3_2", str(tmp_path), progress=False)
     got = {(q["D"], q["chi_gs"]): q for q in json.load(open(os.path.join(tmp_path, "fig3_2.json")))["points"]}
     ref = json.load(open(os.path.join(HERE, "..", "figures", "fig3_2.json")))["points"]
