@@ -12,8 +12,8 @@ Cases (at the scene's default parameters):
 * collapse: the Fig 4.2 run on its plateau, phi_g at t = 1500 (delta = 0.15; max over
   cells), fixed steps from t = 1000 (delta = 0.1), 500 cells (the default; coarser meshes
   take more sweeps); collapse-plateau: the same runs' piston stress sigma bar = -sigma(x* = 0),
-  whose time error is below the run-to-run scatter of ~2e-6 (quasi-static: the coexistence
-  sets it).
+  whose time error is below the run-to-run scatter of 2e-6-2e-5 (quasi-static: the
+  coexistence sets it).
 
 Fixed steps: no time-error control, dt_max = dt, no cut after hard sweeps (easy/hard sweep
 limits above max_sweeps), Newton to 1e-10, so a run takes t_end/dt steps; a step that does

@@ -188,6 +188,9 @@ def main(argv=None):
     except ParameterError as err:
         print(f"cavities: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt as err:  # Ctrl-C, SIGINT, SIGTERM: the run saved what it had
+        print(f"cavities: {err or 'interrupted'}", file=sys.stderr)
+        return 128 + int(getattr(err, "signal", 2))
     except RuntimeError as err:
         print(f"cavities: run failed: {err}", file=sys.stderr)
         return 3

@@ -17,6 +17,7 @@ from typing import Callable, Dict, List
 import numpy as np
 
 from .parameters import ParameterError, Parameters
+from .interrupts import stop_on_signals
 from .results import FINISHED, Result, _jsonable
 
 
@@ -176,7 +177,7 @@ def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, wor
                 errors[fig.id] = err
 
     try:
-        with cf.ThreadPoolExecutor(max_workers=len(chains)) as threads:
+        with stop_on_signals(), cf.ThreadPoolExecutor(max_workers=len(chains)) as threads:
             futures = [threads.submit(run_chain, chain) for chain in chains]
             try:
                 for fut in cf.as_completed(futures):

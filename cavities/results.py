@@ -11,6 +11,7 @@ A figure is re-plotted from these two files alone.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from dataclasses import dataclass, field
@@ -49,16 +50,20 @@ class Result:
     def final(self):
         return {k: v[-1] for k, v in self.fields.items()}
 
-    def save(self, out, fmt="npz", precision="double"):
-        """Write ``result.npz`` (compressed, the fields at ``precision``: :data:`PRECISIONS`)
-        and ``result.json`` (and ``result.xdmf`` for ``fmt="xdmf"``) into ``out``."""
+    def save(self, out, fmt="npz", precision="double", compress=True):
+        """Write ``result.npz`` (compressed unless ``compress=False``, the fields at
+        ``precision``: :data:`PRECISIONS`) and ``result.json`` (and ``result.xdmf`` for
+        ``fmt="xdmf"``) into ``out``, each written whole and then renamed: a kill leaves the
+        previous complete files, never half of one."""
         check_precision(precision)
         os.makedirs(out, exist_ok=True)
         dtype = PRECISIONS[precision]
         fields = {k: np.asarray(v).astype(dtype, copy=False) for k, v in self.fields.items()}
-        np.savez_compressed(os.path.join(out, "result.npz"), x=self.x, t=self.t, **fields, **self.series)
+        arrays = dict(x=self.x, t=self.t, **fields, **self.series)
+        with _replacing(os.path.join(out, "result.npz"), "wb") as fh:
+            (np.savez_compressed if compress else np.savez)(fh, **arrays)
         meta = dict(self.meta, version=__version__, fields=sorted(self.fields), precision=precision)
-        with open(os.path.join(out, "result.json"), "w") as fh:
+        with _replacing(os.path.join(out, "result.json"), "w") as fh:
             json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
         if fmt == "xdmf":
             write_xdmf(self, os.path.join(out, "result.xdmf"))
@@ -73,6 +78,15 @@ class Result:
         x, t = arrays.pop("x"), arrays.pop("t")
         series = {k: arrays.pop(k) for k in SERIES if k in arrays}
         return cls(x=x, t=t, fields=arrays, meta=meta, series=series)
+
+
+@contextlib.contextmanager
+def _replacing(path, mode):
+    """Open ``path + ".tmp"`` for writing and rename it to ``path`` once written whole."""
+    tmp = path + ".tmp"
+    with open(tmp, mode) as fh:
+        yield fh
+    os.replace(tmp, path)
 
 
 def check_precision(precision):

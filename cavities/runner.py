@@ -1,21 +1,25 @@
 """Run a scene: build its model, step it with trackers, and keep the results.
 
 Everything is validated (:func:`cavities.scenes.setup`) before the mesh is
-made.  If the stepper gives up, the snapshots computed so far and the last
-accepted state are written to ``out`` with status ``failed`` before the error
-is raised again, so nothing is lost.
+made.  Nothing computed is lost: every snapshot is written to ``out`` as it is
+taken (status ``running``; after a ``kill -9`` the folder loads with every
+snapshot so far); if the stepper gives up, or SIGINT or SIGTERM arrives, the
+snapshots and the last accepted state are written with status ``failed`` or
+``interrupted`` before the error is raised again.
 """
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import time
 
 import numpy as np
 
 from . import scenes as scenes_mod
+from .interrupts import Interrupted, stop_on_signals
 from .results import Result, check_precision
-from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper
+from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper, Tracker
 
 
 #: an interface narrower than this many cells is reported before the run
@@ -73,9 +77,31 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe(),
             "discretisation": scene.discretisation, "warnings": warnings_}
-    status, message = "complete", ""
+
+    def result(status, message=""):
+        """The run's Result so far (``status`` "running" while it is under way)."""
+        m = dict(meta, status=status, message=message, t_reached=stepper.t,
+                 steady_time=stop.reached if stop and stop.status == "steady" else None,
+                 stop_time=stop.reached if stop else None,
+                 stop_info=getattr(stop, "info", None),
+                 wall_time=time.perf_counter() - wall0,
+                 stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
+                        "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,
+                        "over_time_error": stepper.stats.over_time_error,
+                        "first_order_steps": stepper.stats.first_order_steps,
+                        "rejection_reasons": dict(stepper.stats.reasons)},
+                 totals=list(snaps.totals))
+        return Result(x=domain.x, t=np.array(snaps.t),
+                      fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=m,
+                      series=energy.series())
+
+    if out:  # every snapshot reaches the disk as it is taken: a killed run keeps them
+        trackers.append(_Autosave(snaps, lambda: result("running").save(out, fmt="npz", precision=precision,
+                                                                        compress=False)))
+    status, message, sig = "complete", "", None
     try:
-        stepper.run(t_end, trackers)
+        with stop_on_signals():
+            stepper.run(t_end, trackers)
         if stop and stop.reached is not None:
             status = stop.status
             if not snaps.t or snaps.t[-1] < stepper.t:
@@ -83,28 +109,36 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     except RunFailed as err:
         status, message = "failed", str(err)
         snaps.record(stepper)  # the last accepted state
-    except KeyboardInterrupt:  # Ctrl-C: keep what was computed, then stop
-        status, message = "interrupted", f"interrupted at t = {stepper.t:.6g}"
+    except KeyboardInterrupt as err:  # Ctrl-C, SIGINT or SIGTERM: keep what was computed, then stop
+        sig = getattr(err, "signal", signal.SIGINT)
+        status, message = "interrupted", f"interrupted by {signal.Signals(sig).name} at t = {stepper.t:.6g}"
         snaps.record(stepper)
-    meta.update(status=status, message=message, t_reached=stepper.t,
-                steady_time=stop.reached if stop and stop.status == "steady" else None,
-                stop_time=stop.reached if stop else None,
-                stop_info=getattr(stop, "info", None),
-                wall_time=time.perf_counter() - wall0,
-                stats={"steps": stepper.stats.steps, "sweeps": stepper.stats.sweeps,
-                       "rejected": stepper.stats.rejected, "damped": stepper.stats.damped,
-                       "over_time_error": stepper.stats.over_time_error,
-                       "first_order_steps": stepper.stats.first_order_steps,
-                       "rejection_reasons": dict(stepper.stats.reasons)},
-                totals=snaps.totals)
-    result = Result(x=domain.x, t=np.array(snaps.t),
-                    fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=meta,
-                    series=energy.series())
+    final = result(status, message)
     if out:
-        result.save(out, fmt=fmt, precision=precision)
+        final.save(out, fmt=fmt, precision=precision)
     if status == "interrupted":
-        raise KeyboardInterrupt(message + (f"; results so far saved in {out}" if out else ""))
+        raise Interrupted(message + (f"; results so far saved in {out}" if out else ""), sig)
     if status == "failed":
         where = f"; results up to t = {stepper.t:.6g} saved in {out}" if out else ""
         raise RunFailed(message + where, stepper.t)
-    return result
+    return final
+
+
+class _Autosave(Tracker):
+    """Write the result so far each time a snapshot is taken (``save()``; written whole, then
+    renamed by :meth:`~cavities.results.Result.save`)."""
+
+    def __init__(self, snaps, save):
+        self.snaps, self.save, self.saved = snaps, save, 0
+
+    def _check(self):
+        if len(self.snaps.t) > self.saved:
+            self.saved = len(self.snaps.t)
+            self.save()
+
+    def start(self, stepper):
+        self._check()
+
+    def after_step(self, stepper, info):
+        self._check()
+        return False

@@ -28,6 +28,7 @@ not cached, so those cases are rerun next time.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import json
 import multiprocessing
 import os
@@ -36,6 +37,8 @@ import sys
 import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
+
+from .interrupts import stop_on_signals
 
 #: environment a worker needs before numpy/FiPy load (as ``cavities.cli`` sets it)
 WORKER_ENV = {"FIPY_SOLVERS": "scipy", "OMP_NUM_THREADS": "1"}
@@ -261,8 +264,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     finished run saved in one of them (under any name) is copied from there, not rerun
     (figures that share a run, e.g. the reference case of Figs 4.2, 4.3 and 4.7).  Cases of
     this sweep with the same settings under different names run once; the others are copies.
-    A KeyboardInterrupt stops the workers and is raised again; finished cases
-    stay on disk and the next call resumes from them.
+    A KeyboardInterrupt, SIGINT or SIGTERM stops the workers and is raised again; finished
+    cases stay on disk and the next call resumes from them.
     """
     from .cli import _import_fipy_cleanly
     _import_fipy_cleanly()  # validation builds no mesh but imports the scenes (FiPy)
@@ -318,6 +321,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
 
     computed, rss = {}, {}
     futures, done = {}, 0
+    signals = contextlib.ExitStack()  # SIGTERM and SIGINT stop the sweep as Ctrl-C does
+    signals.enter_context(stop_on_signals())
     try:
         for c in todo:
             futures[executor.submit(run_case, _spec(c), os.path.join(out_dir, c.name))] = c
@@ -368,6 +373,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
               f"{out_dir}; run again to compute the other {len(todo) - done}", file=sys.stderr)
         raise
     finally:
+        signals.close()
         if own:
             executor.shutdown(wait=True)
 

@@ -69,7 +69,7 @@ def test_an_interrupted_run_saves_what_it_computed(tmp_path, monkeypatch):
     status "interrupted" (which no sweep or figure cache reuses), then the interrupt goes on."""
     calls = []
     monkeypatch.setattr(Stepper, "step", _ctrl_c_at_step(6, calls))
-    with pytest.raises(KeyboardInterrupt, match="interrupted at t = .*saved in"):
+    with pytest.raises(KeyboardInterrupt, match="interrupted by SIGINT at t = .*saved in"):
         runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
                    out=str(tmp_path), progress=False)
     saved = Result.load(str(tmp_path))
@@ -354,3 +354,64 @@ def test_an_unknown_precision_stops_before_any_work(tmp_path):
     with pytest.raises(ParameterError, match="precision = 'half' is not allowed; allowed: double, single"):
         runner.run("rigid-imbibition", cells=40, t_end=0.02, out=str(tmp_path), progress=False, precision="half")
     assert not any(tmp_path.iterdir())
+
+
+# -- nothing lost: signals and kill -9 (subprocess runs) ----------------------------------
+def _background_run(out, ignore_sigint=False):
+    """A Fig 3.1 run (about 30 s) in its own process, snapshots every 1e-4 from t = 0."""
+    import signal as sig
+    env = dict(os.environ, PYTHONPATH=os.path.join(os.path.dirname(__file__), ".."), OMP_NUM_THREADS="1")
+    times = ",".join(f"{i * 1e-4:g}" for i in range(0, 200))
+    pre = (lambda: sig.signal(sig.SIGINT, sig.SIG_IGN)) if ignore_sigint else None  # as `cmd &` in a script
+    return subprocess.Popen([sys.executable, "-m", "cavities", "run", "formation", "--preset", "fig3_1",
+                             "--t-end", "1", "--times", times, "--out", str(out), "--quiet"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=pre)
+
+
+def _wait_for_snapshots(out, proc, n=3, timeout=120):
+    """Wait until the run's folder holds at least ``n`` snapshots; returns how many it held."""
+    import time
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        assert proc.poll() is None, proc.stderr.read()
+        try:
+            held = len(Result.load(str(out)).t)
+            if held >= n:
+                return held
+        except (OSError, ValueError, KeyError):  # not written yet
+            pass
+        time.sleep(0.2)
+    raise AssertionError(f"no {n} snapshots in {timeout} s")
+
+
+@pytest.mark.parametrize("signame, ignore_sigint", [("SIGTERM", False), ("SIGINT", True)])
+def test_a_signal_stops_a_run_and_keeps_everything(tmp_path, signame, ignore_sigint):
+    """SIGTERM (timeout, a batch scheduler, a container stop) and SIGINT, also to a background
+    process that started with SIGINT ignored, stop the run within seconds, with status
+    "interrupted", every snapshot so far and the last accepted state on disk."""
+    import signal as sig
+    proc = _background_run(tmp_path, ignore_sigint)
+    held = _wait_for_snapshots(tmp_path, proc)
+    proc.send_signal(getattr(sig, signame))
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 128 + getattr(sig, signame), err
+    assert f"interrupted by {signame}" in err
+    saved = Result.load(str(tmp_path))
+    assert saved.meta["status"] == "interrupted"
+    assert len(saved.t) >= held + 1  # the snapshots taken, plus the last accepted state
+    assert saved.t[-1] == saved.meta["t_reached"] > 0 and np.all(np.isfinite(saved["phi_g"]))
+
+
+def test_kill_9_leaves_a_folder_that_loads_with_every_snapshot(tmp_path):
+    """After kill -9 (no handler runs) the folder holds the snapshots written as they were
+    taken (status "running"), each file whole."""
+    import signal as sig
+    proc = _background_run(tmp_path)
+    held = _wait_for_snapshots(tmp_path, proc, n=4)
+    proc.send_signal(sig.SIGKILL)
+    proc.communicate(timeout=20)
+    saved = Result.load(str(tmp_path))
+    assert saved.meta["status"] == "running"
+    assert len(saved.t) >= held and saved.t[0] == 0.0
+    np.testing.assert_allclose(saved.t, [i * 1e-4 for i in range(len(saved.t))], rtol=1e-9, atol=1e-15)
+    assert saved["phi_g"].shape == (len(saved.t), 500) and np.all(np.isfinite(saved["phi_g"]))
