@@ -194,15 +194,15 @@ def test_resume_computes_only_the_missing_cases(pooled, tmp_path):
     assert not [p for p in os.listdir(out) if p.endswith((".partial", ".old"))]
 
 
-def test_interrupt_keeps_finished_cases_and_resumes(tmp_path):
-    """SIGINT to a running sweep (one worker): it stops the worker and exits;
-    the finished cases stay, and the next sweep runs only the others."""
+@pytest.mark.parametrize("signame", ["SIGINT", "SIGTERM"])
+def test_interrupt_keeps_finished_cases_and_resumes(tmp_path, signame):
+    """SIGINT or SIGTERM to a running sweep (one worker) started with SIGINT ignored (as a
+    shell starts background jobs): it stops the worker and exits; the finished cases stay,
+    and the next sweep runs only the others."""
     out = str(tmp_path / "sweep")
     script = textwrap.dedent(f"""
         import signal, sys
-        # a shell that starts jobs in the background makes them ignore SIGINT; Ctrl-C in a
-        # terminal is what we mean, so restore Python's handler
-        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # as `python script.py &` in a script
         sys.path.insert(0, {REPO!r})
         from cavities.figures import Case
         from cavities.sweep import run_sweep
@@ -215,9 +215,9 @@ def test_interrupt_keeps_finished_cases_and_resumes(tmp_path):
     while not os.path.exists(os.path.join(out, "seed=0", "result.json")):
         assert time.time() < deadline and proc.poll() is None, "first case never finished"
         time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(getattr(signal, signame))
     _, err = proc.communicate(timeout=30)
-    assert proc.returncode != 0 and "interrupted" in err and "KeyboardInterrupt" in err
+    assert proc.returncode != 0 and "interrupted" in err and f"Interrupted: stopped by {signame}" in err
     assert json.load(open(os.path.join(out, "sweep.json")))["interrupted"]
     finished = [f"seed={s}" for s in range(4) if os.path.exists(os.path.join(out, f"seed={s}", "result.json"))]
     assert "seed=0" in finished and len(finished) < 4
