@@ -50,6 +50,15 @@ class Domain:
     def ncells(self):
         return self.mesh.numberOfCells
 
+    def geometry(self, times):
+        """The arrays of ``result.npz`` that place the cells (``times``: the snapshot times):
+        ``volume`` (N,) and, on a mesh of dimension > 1, ``centres`` (N, dim); ``x`` itself
+        stays the x coordinates (N,)."""
+        out = {"volume": np.asarray(self.mesh.cellVolumes, float).copy()}
+        if self.dim > 1:
+            out["centres"] = np.asarray(self.mesh.cellCenters, float).T.copy()
+        return out
+
     @property
     def interior_faces(self):
         return np.asarray(self.mesh.interiorFaces)
@@ -269,6 +278,16 @@ class PistonMapped1D(Bounded1D):
         x_star = self.x if x_star is None else np.asarray(x_star)
         d = self.delta(t)
         return d + (1.0 - d) * x_star
+
+    def geometry(self, times):
+        """As :meth:`Domain.geometry` (``volume`` on the mapped mesh x*), plus the piston
+        position ``delta`` (one per snapshot) and the cells' physical positions ``x_phys``
+        (len(times), N)."""
+        out = super().geometry(times)
+        times = np.asarray(times, float)
+        out["delta"] = np.array([self.delta(t) for t in times])
+        out["x_phys"] = np.array([self.positions(t) for t in times]).reshape(len(times), self.ncells)
+        return out
 
     def map_factors(self, t, dt=0.0):
         """(L*(t), L*(t - dt), rate) with rate the secant (delta(t) - delta(t - dt))/dt, so

@@ -1,7 +1,10 @@
 """Results on disk: ``result.npz`` (arrays) + ``result.json`` (everything that made them).
 
-``result.npz`` holds ``x`` (cell centres), ``t`` (snapshot times), one array
-per field of shape ``(len(t), N)`` and the per-step series (``energy_t``, ``energy``:
+``result.npz`` holds ``x`` (the cell centres' x coordinates, shape (N,)), ``t`` (snapshot
+times), one array per field of shape ``(len(t), N)``, the geometry (``volume`` (N,) of each
+cell; ``centres`` (N, dim) on a mesh of dimension > 1; on the piston-mapped domain, where x
+is the fixed mesh x*, ``delta`` (len(t),) and the physical positions ``x_phys`` (len(t), N))
+and the per-step series (``energy_t``, ``energy``:
 the discrete free energy after every accepted step, the physical total on a mapped domain;
 ``energy_dissipation``, ``energy_power``: the two rates of its balance dF/dt = -dissipation
 + boundary power at the same states); ``result.json`` holds the parameters, the
@@ -30,6 +33,9 @@ FINISHED = ("complete", "steady", "formed")
 #: thresholds and means; x, t and the series stay float64)
 PRECISIONS = {"double": np.float64, "single": np.float32}
 
+#: arrays of result.npz that place the cells (``Domain.geometry``), not fields
+GEOMETRY = ("volume", "centres", "delta", "x_phys")
+
 #: arrays of result.npz that are per-step series, not snapshot fields
 SERIES = ("energy_t", "energy", "energy_dissipation", "energy_power")
 
@@ -42,6 +48,8 @@ class Result:
     meta: Dict[str, Any] = field(default_factory=dict)
     #: per-step series (:data:`SERIES`), not snapshots
     series: Dict[str, np.ndarray] = field(default_factory=dict)
+    #: cell volumes and positions (:data:`GEOMETRY`)
+    geometry: Dict[str, np.ndarray] = field(default_factory=dict)
 
     def __getitem__(self, name):
         return self.fields[name]
@@ -59,7 +67,7 @@ class Result:
         os.makedirs(out, exist_ok=True)
         dtype = PRECISIONS[precision]
         fields = {k: np.asarray(v).astype(dtype, copy=False) for k, v in self.fields.items()}
-        arrays = dict(x=self.x, t=self.t, **fields, **self.series)
+        arrays = dict(x=self.x, t=self.t, **fields, **self.series, **self.geometry)
         with _replacing(os.path.join(out, "result.npz"), "wb") as fh:
             (np.savez_compressed if compress else np.savez)(fh, **arrays)
         meta = dict(self.meta, version=__version__, fields=sorted(self.fields), precision=precision)
@@ -77,7 +85,8 @@ class Result:
             meta = json.load(fh)
         x, t = arrays.pop("x"), arrays.pop("t")
         series = {k: arrays.pop(k) for k in SERIES if k in arrays}
-        return cls(x=x, t=t, fields=arrays, meta=meta, series=series)
+        geometry = {k: arrays.pop(k) for k in GEOMETRY if k in arrays}
+        return cls(x=x, t=t, fields=arrays, meta=meta, series=series, geometry=geometry)
 
 
 @contextlib.contextmanager

@@ -93,7 +93,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                  totals=list(snaps.totals))
         return Result(x=domain.x, t=np.array(snaps.t),
                       fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=m,
-                      series=energy.series())
+                      series=energy.series(), geometry=domain.geometry(snaps.t))
 
     if out:  # every snapshot reaches the disk as it is taken: a killed run keeps them
         trackers.append(_Autosave(snaps, lambda: result("running").save(out, fmt="npz", precision=precision,

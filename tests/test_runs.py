@@ -17,7 +17,9 @@ def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
     r = runner.run("rigid-imbibition", cells=40, t_end=0.02, times=(0.0, 0.01, 0.02),
                    out=str(tmp_path), fmt="xdmf", progress=False)
     with np.load(tmp_path / "result.npz") as data:
-        assert set(data.files) == {"x", "t", "S_g", "energy_t", "energy", "energy_dissipation", "energy_power"}
+        assert set(data.files) == {"x", "t", "S_g", "energy_t", "energy", "energy_dissipation", "energy_power",
+                                   "volume"}
+        np.testing.assert_allclose(data["volume"], 1.0 / 40, rtol=1e-12)
         assert data["S_g"].shape == (3, 40)
         # the energy after every accepted step, from t = 0
         assert data["energy_t"][0] == 0.0 and data["energy_t"][-1] == pytest.approx(0.02)
@@ -415,3 +417,18 @@ def test_kill_9_leaves_a_folder_that_loads_with_every_snapshot(tmp_path):
     assert len(saved.t) >= held and saved.t[0] == 0.0
     np.testing.assert_allclose(saved.t, [i * 1e-4 for i in range(len(saved.t))], rtol=1e-9, atol=1e-15)
     assert saved["phi_g"].shape == (len(saved.t), 500) and np.all(np.isfinite(saved["phi_g"]))
+
+
+def test_a_collapse_result_carries_the_piston_and_the_physical_positions(tmp_path):
+    """On the piston-mapped mesh x is x*; result.npz adds delta per snapshot (the schedule's)
+    and x_phys = delta + (1 - delta) x* per snapshot."""
+    r = runner.run("collapse", cells=60, t_end=40.0, times=(0.0, 20.0, 40.0), out=str(tmp_path), progress=False)
+    back = Result.load(str(tmp_path))
+    delta = back.geometry["delta"]
+    assert delta.shape == (3,) and delta[0] == 0.0 and 0 < delta[1] < delta[2]
+    np.testing.assert_allclose(delta, [tot["delta"] for tot in r.meta["totals"]], rtol=0, atol=1e-15)
+    assert back.geometry["x_phys"].shape == (3, 60)
+    np.testing.assert_allclose(back.geometry["x_phys"], delta[:, None] + (1 - delta[:, None]) * back.x[None, :],
+                               rtol=0, atol=1e-15)
+    assert back.geometry["x_phys"][-1][0] > back.x[0]  # the cells moved with the piston
+    assert back.geometry["volume"].sum() == pytest.approx(1.0)
