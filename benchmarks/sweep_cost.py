@@ -2,13 +2,12 @@
 
     python benchmarks/sweep_cost.py [--cells 100,500,1000,2000] [--repeat 10] [--stock]
 
-``--stock`` adds a row per scene with FiPy's own coupled assembly for comparison:
-``sparse_assembly`` off (every term built once per coupled variable, cell terms through
-operator variables), FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term)
-instead of :class:`cavities.stepper.LinearLUSolver`'s triplet matrix, and FiPy's own
-face-term builds and value handling (:func:`cavities.terms.fipys_own_builds`).  (The
-zero-constraint shortcut of the face terms stays on in both rows.)  Each entry is the
-median of ``--repeat`` sweeps.
+``--stock`` adds a row per scene with FiPy's own code for comparison: the faster builds
+off (:func:`cavities.fipy_fast.stock`: every term built once per coupled variable, cell
+terms through operator variables, FiPy's face-term builds, constraint expressions and value
+handling) and FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term) instead of
+:class:`cavities.stepper.LinearLUSolver`'s triplet matrix.  Each entry is the median of
+``--repeat`` sweeps.
 """
 import argparse
 import contextlib
@@ -29,9 +28,9 @@ def main():
     args = ap.parse_args()
     from cavities.cli import _import_fipy_cleanly
     _import_fipy_cleanly()
-    from cavities import scenes
+    from cavities import fipy_fast, scenes
     from cavities.stepper import default_solver
-    from cavities.terms import fipys_own_builds
+    fipy_fast.from_environment()
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")
     print("|---|---|" + "---|" * len(args.cells.split(",")))
@@ -39,7 +38,7 @@ def main():
         row = []
         for n in (int(c) for c in args.cells.split(",")):
             sc, p, o, cells, _, _ = scenes.setup(name, cells=n)
-            with contextlib.nullcontext() if sparse else fipys_own_builds():
+            with contextlib.nullcontext() if sparse else fipy_fast.stock():
                 m = sc.build(sc, sc.domain(cells, o), p, dict(o, sparse_assembly=sparse))
                 solver = default_solver(stock=not sparse)
                 m.update_old()

@@ -24,7 +24,7 @@ import argparse
 
 import numpy as np
 
-from cavities import scenes
+from cavities import fipy_fast, scenes
 from cavities.stepper import Snapshots, Stepper
 
 #: {scene: (field, t_start, t_end, coarsest dt, cells or None for --cells, reduce)}
@@ -65,6 +65,7 @@ def main(argv=None):
     ap.add_argument("--halvings", type=int, default=4)
     ap.add_argument("--scenes", nargs="*", default=list(CASES), choices=list(CASES))
     a = ap.parse_args(argv)
+    fipy_fast.from_environment()
     print("| scene (quantity, t) | time_order | dt | steps (rejected) | difference to dt/2 | ratio | order |")
     print("|---|---|---|---|---|---|---|")
     for scene in a.scenes:

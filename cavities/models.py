@@ -519,7 +519,7 @@ class GradientEnergy:
     s = 1/L*^2 on a piston-mapped mesh (1 otherwise)."""
 
     def __init__(self, mesh, params, K, damage=False):
-        from .terms import face_geometry
+        from .faces import face_geometry
         self.mesh, self.p, self.K, self.damage = mesh, params, dict(K), damage
         self.g = face_geometry(mesh)
         self.alpha = np.asarray(mesh._faceToCellDistanceRatio)[self.g.interior]

@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from . import fipy_fast
 from . import scenes as scenes_mod
 from .interrupts import Interrupted, stop_on_signals
 from .results import Result, check_precision
@@ -51,6 +52,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     scene, params, options, cells, t_end, times = scenes_mod.setup(
         scene_name, preset, set_values, cells, t_end, times)
     check_precision(precision)
+    fipy_fast.from_environment()  # FiPy's faster builds, unless CAVITIES_FIPY=stock
     wall0 = time.perf_counter()
     domain = scene.domain(cells, options)
     warnings_ = resolution_warnings(scene, params, options, domain)

@@ -150,12 +150,12 @@ def test_numpy_face_term_builds_are_fipys(mesh, kind):
 def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
     """With the numpy face-term builds and the overhead fixes the coupled sweeps are bit for
     bit those of FiPy's own builds, so runs (and round-off-seeded patterns) are unchanged."""
-    from cavities import terms
+    from cavities import fipy_fast
     states = []
     for numpy_builds in (False, True):
         with contextlib.ExitStack() as stack:
             if not numpy_builds:
-                stack.enter_context(terms.fipys_own_builds())
+                stack.enter_context(fipy_fast.fipys_own_builds())
             sc, p, o, cells, _, _ = scenes.setup(scene, cells=40)
             model = sc.build(sc, sc.domain(cells, o), p, o)
             model.update_old()
@@ -167,10 +167,10 @@ def test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit(scene):
 
 
 def test_cell_term_coefficients_are_fipys_products():
-    """terms._NumpyCellTerm evaluates each cell term's four coefficient vectors (geometric
+    """fipy_fast._NumpyCellTerm evaluates each cell term's four coefficient vectors (geometric
     coefficient times weight) from the factors' values: FiPy's products, bit for bit, without
     evaluating FiPy's product variables (they stay stale through the sweeps)."""
-    from cavities import terms
+    from cavities import fipy_fast
     sc, p, o, cells, _, _ = scenes.setup("formation", cells=40)
     model = sc.build(sc, sc.domain(cells, o), p, o)
     model.update_old()
@@ -182,7 +182,7 @@ def test_cell_term_coefficients_are_fipys_products():
         if id(node) in seen:
             continue
         seen.add(id(node))
-        if isinstance(node, terms._NumpyCellTerm):
+        if isinstance(node, fipy_fast._NumpyCellTerm):
             cell_terms.append(node)
         stack.extend(getattr(node, "_uncoupledTerms", ()))
         stack.extend(t for t in (getattr(node, "term", None), getattr(node, "other", None))
@@ -199,33 +199,33 @@ def test_cell_term_coefficients_are_fipys_products():
 
 def test_offset_matrix_classes_are_made_once(monkeypatch):
     """The coupled build asks for one offset matrix class per block and sweep; FiPy defines
-    a new class each time, terms._CoupledTerm keeps them (the sweeps are FiPy's bit for bit:
+    a new class each time, fipy_fast._CoupledTerm keeps them (the sweeps are FiPy's bit for bit:
     test_numpy_face_term_builds_leave_the_sweeps_bit_for_bit)."""
     from fipy.matrices import offsetSparseMatrix
-    from cavities import terms
+    from cavities import fipy_fast
     sc, p, o, cells, _, _ = scenes.setup("formation", cells=40)
     model = sc.build(sc, sc.domain(cells, o), p, o)
-    assert type(model.equation) is terms._CoupledTerm
+    assert type(model.equation) is fipy_fast._CoupledTerm
     model.update_old()
     model.sweep(1e-6, default_solver())
     made = []
     monkeypatch.setattr(offsetSparseMatrix, "OffsetSparseMatrix",
                         lambda *a, **k: made.append(a) or pytest.fail("a new offset matrix class"))
     asked = []
-    kept = terms._CoupledTerm._offsetMatrix
-    monkeypatch.setattr(terms._CoupledTerm, "_offsetMatrix", lambda *a, **k: asked.append(1) or kept(*a, **k))
+    kept = fipy_fast._CoupledTerm._offsetMatrix
+    monkeypatch.setattr(fipy_fast._CoupledTerm, "_offsetMatrix", lambda *a, **k: asked.append(1) or kept(*a, **k))
     model.sweep(1e-6, default_solver())
     assert not made and len(asked) == 1 + 5 + 5 * 5  # the whole, per equation, per block
 
 
 def test_fipy_overhead_fixes_give_fipys_values():
-    """terms._make_value and terms._global_to_local_value (installed on FiPy 4.0's Variable
+    """fipy_fast._make_value and fipy_fast._global_to_local_value (installed on FiPy 4.0's Variable
     and MeshVariable) return what FiPy's own functions return, type and bits."""
     from fipy.variables.meshVariable import MeshVariable
     from fipy.variables.variable import Variable
-    from cavities import terms
-    assert Variable._makeValue is terms._make_value
-    assert MeshVariable._globalToLocalValue is terms._global_to_local_value
+    from cavities import fipy_fast
+    assert Variable._makeValue is fipy_fast._make_value
+    assert MeshVariable._globalToLocalValue is fipy_fast._global_to_local_value
     mesh = fp.Grid1D(nx=5)
     rng = np.random.default_rng(0)
     holders = [fp.CellVariable(mesh=mesh, value=rng.random(5)), fp.FaceVariable(mesh=mesh, rank=1),
@@ -235,11 +235,11 @@ def test_fipy_overhead_fixes_give_fipys_values():
               np.arange(5)]
     for holder in holders:
         for value in values:
-            ours, fipys = terms._make_value(holder, value), Variable._fipy_make_value(holder, value)
+            ours, fipys = fipy_fast._make_value(holder, value), Variable._fipy_make_value(holder, value)
             assert type(ours) is type(fipys)
             np.testing.assert_array_equal(np.asarray(ours), np.asarray(fipys))
             if isinstance(holder, MeshVariable) and not isinstance(value, (list, tuple)):
-                ours = terms._global_to_local_value(holder, value)
+                ours = fipy_fast._global_to_local_value(holder, value)
                 fipys = MeshVariable._fipy_global_to_local_value(holder, value)
                 assert type(ours) is type(fipys)
                 np.testing.assert_array_equal(np.asarray(ours), np.asarray(fipys))
@@ -261,29 +261,29 @@ def test_a_coefficient_with_units_is_left_to_fipy():
 def test_fipys_own_builds_switches_everything_back():
     from fipy.variables.meshVariable import MeshVariable
     from fipy.variables.variable import Variable
-    from cavities import terms
+    from cavities import fipy_fast
     mesh = fp.Grid1D(nx=3)
-    with terms.fipys_own_builds():
+    with fipy_fast.fipys_own_builds():
         assert Variable._makeValue is Variable._fipy_make_value
         assert MeshVariable._globalToLocalValue is MeshVariable._fipy_global_to_local_value
-        assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is None
-    assert Variable._makeValue is terms._make_value
-    assert terms._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is not None
+        assert fipy_fast._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is None
+    assert Variable._makeValue is fipy_fast._make_value
+    assert fipy_fast._face_values(fp.FaceVariable(mesh=mesh, value=1.0), mesh, rank=0) is not None
 
 
 @pytest.mark.parametrize("mesh", _MESHES, ids=_MESH_IDS)
 @pytest.mark.parametrize("constrained", [False, True], ids=["free", "constrained"])
 def test_face_gradients_are_fipys(mesh, constrained):
-    """terms._face_grad_value (1D, unconstrained: in numpy; otherwise FiPy's own code) gives
+    """fipy_fast._face_grad_value (1D, unconstrained: in numpy; otherwise FiPy's own code) gives
     FiPy's face gradients, also after the variable changes."""
-    from cavities import terms
+    from cavities import fipy_fast
     rng = np.random.default_rng(5)
     var = fp.CellVariable(mesh=mesh, value=rng.random(mesh.numberOfCells))
     if constrained:
         var.constrain(0.3, mesh.exteriorFaces & (mesh.faceCenters[0] < 1e-9))
         var.faceGrad.constrain([[0.7]] if mesh.dim == 1 else [[0.7], [0.0]], mesh.facesRight)
     for _ in range(2):
-        ours = terms._face_grad_value(var.faceGrad)
+        ours = fipy_fast._face_grad_value(var.faceGrad)
         fipys = var.faceGrad._fipy_calc_value_no_inline()
         assert type(ours) is type(fipys)
         np.testing.assert_array_equal(ours, fipys)
