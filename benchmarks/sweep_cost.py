@@ -6,7 +6,7 @@
 off (:func:`cavities.fipy_fast.stock`: every term built once per coupled variable, cell
 terms through operator variables, FiPy's face-term builds, constraint expressions and value
 handling) and FiPy's own SciPy matrix (a CSR sum per ``addAt`` and per term) instead of
-:class:`cavities.stepper.LinearLUSolver`'s triplet matrix.  Each entry is the median of
+:class:`cavities.fipy_fast.LinearLUSolver`'s triplet matrix.  Each entry is the median of
 ``--repeat`` sweeps.
 """
 import argparse

@@ -13,7 +13,9 @@ FiPy's Python assembly, not the LU, is the cost of a 1D sweep (``shared/FIPY_NOT
 * :class:`DiffusionTerm` and :class:`CentralDifferenceConvectionTerm`: FiPy's terms, built
   from numpy arrays for unconstrained scalar variables;
 * the coupled assembly (:func:`speed_up`): sparse sums, numpy cell terms, offset matrix
-  classes made once.
+  classes made once;
+* the LU solver's matrix (:class:`LinearLUSolver`): entries collected as triplets, one CSR
+  matrix when read, instead of a CSR sum per ``addAt`` and per term.
 
 With the builds off (``CAVITIES_FIPY=stock``, :func:`disable`, or an unsupported FiPy) every
 class here runs FiPy's own code: the results are FiPy's (to the last bits of the summation
@@ -27,6 +29,8 @@ import warnings
 
 import numpy as np
 import fipy as fp
+import scipy.sparse as sp
+from fipy.matrices.scipyMatrix import _ScipyMatrix
 from fipy.terms.binaryTerm import _BinaryTerm
 from fipy.terms.coupledBinaryTerm import _CoupledBinaryTerm
 from fipy.terms.cellTerm import CellTerm
@@ -130,8 +134,8 @@ def active():
 
 def shortcuts_on():
     """Whether the shortcuts that stay on within :func:`fipys_own_builds` (the zero-constraint
-    shortcut, the sparse coupled assembly, the numpy cell-term arithmetic) are on: off only
-    in FiPy's own code throughout (stock mode)."""
+    shortcut, the sparse coupled assembly, the numpy cell-term arithmetic, the triplet matrix)
+    are on: off only in FiPy's own code throughout (stock mode)."""
     return _mode != "off"
 
 
@@ -467,3 +471,79 @@ def speed_up(coupled):
         stack.extend(t for t in (getattr(node, "term", None), getattr(node, "other", None))
                      if isinstance(t, _Term))
     return coupled
+
+
+# -- the LU solver's matrix ------------------------------------------------------------
+_TRIPLET_MATRIX_CLASSES = {}
+
+
+def triplet_matrix_class(base):
+    """``base`` (a SciPy mesh matrix class) that collects its entries as triplets.
+
+    FiPy builds one matrix per term and variable and adds them up: every
+    ``addAt`` and every ``+=`` of two term matrices is a SciPy CSR sum, about
+    250 per sweep of the three-phase model, each dominated by SciPy's per-call
+    overhead rather than by its size.  Here ``addAt`` and ``+=`` only append
+    (values, rows, columns) to a list, and the list becomes one CSR matrix, with
+    duplicates summed, when the matrix is read (by the solver, or by any FiPy
+    operation this class does not defer).  ``zeroEntries`` starts an empty
+    matrix instead of writing zeros into the stored pattern.  The matrix holds
+    the same entries (sums of the same numbers, in another order).
+    """
+    if base not in _TRIPLET_MATRIX_CLASSES:
+        class TripletMatrix(base):
+            # _csr: the assembled part (None: empty); _pending: (values, rows, cols) to add
+            @property
+            def matrix(self):
+                pending, self._pending = self._pending, []
+                if pending:
+                    data, rows, cols = (np.concatenate(a) for a in zip(*pending))
+                    added = sp.csr_matrix((data, (rows, cols)), shape=self._dims)
+                    self._csr = added if self._csr is None else self._csr + added
+                elif self._csr is None:
+                    self._csr = sp.csr_matrix(self._dims)
+                return self._csr
+
+            @matrix.setter
+            def matrix(self, value):
+                self._csr, self._pending, self._dims = value, [], value.shape
+
+            @matrix.deleter
+            def matrix(self):
+                self._csr, self._pending = None, []
+
+            @property
+            def _shape(self):
+                return self._dims
+
+            def addAt(self, vector, id1, id2):
+                vector, id1, id2 = (np.asarray(a).ravel() for a in (vector, id1, id2))
+                assert len(id1) == len(id2) == len(vector)
+                self._pending.append((vector.astype(float, copy=False), id1, id2))
+
+            def _iadd(self, other, sign=1):
+                if not isinstance(other, TripletMatrix) or other._dims != self._dims:
+                    return super()._iadd(other, sign)
+                csr, pending = other._csr, list(other._pending)  # a snapshot: other may be self
+                if csr is not None and csr.nnz:
+                    coo = csr.tocoo()
+                    self._pending.append((sign * coo.data, coo.row, coo.col))
+                self._pending.extend(pending if sign == 1 else [(sign * v, r, c) for v, r, c in pending])
+                return self
+
+            def zeroEntries(self):
+                self._csr, self._pending = None, []
+
+        TripletMatrix.__name__ = f"Triplet{base.__name__}"
+        _TRIPLET_MATRIX_CLASSES[base] = TripletMatrix
+    return _TRIPLET_MATRIX_CLASSES[base]
+
+
+class LinearLUSolver(fp.LinearLUSolver):
+    """FiPy's LU solver; with the SciPy suite, unless in stock mode, its matrices collect
+    their entries as triplets (:func:`triplet_matrix_class`), otherwise FiPy's own."""
+
+    @property
+    def _matrixClass(self):
+        base = super()._matrixClass
+        return triplet_matrix_class(base) if shortcuts_on() and issubclass(base, _ScipyMatrix) else base

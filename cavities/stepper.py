@@ -26,13 +26,12 @@ from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
-import scipy.sparse as sp
 import fipy as fp
-from fipy.matrices.scipyMatrix import _ScipyMatrix
 
 from .models import InadmissibleState
 from .parameters import POSITIVE, Range, check
 from .results import SERIES
+from .solvers import default_solver  # noqa: F401 (the stepper's solver; part of its interface)
 
 
 #: A step whose Newton sweeps converged on its last allowed attempt, after a time-error
@@ -110,90 +109,6 @@ class StepperOptions:
         d = asdict(self)
         d.update(kw)
         return StepperOptions(**d)
-
-
-_TRIPLET_MATRIX_CLASSES = {}
-
-
-def _triplet_matrix_class(base):
-    """``base`` (a SciPy mesh matrix class) that collects its entries as triplets.
-
-    FiPy builds one matrix per term and variable and adds them up: every
-    ``addAt`` and every ``+=`` of two term matrices is a SciPy CSR sum, about
-    250 per sweep of the three-phase model, each dominated by SciPy's per-call
-    overhead rather than by its size.  Here ``addAt`` and ``+=`` only append
-    (values, rows, columns) to a list, and the list becomes one CSR matrix, with
-    duplicates summed, when the matrix is read (by the solver, or by any FiPy
-    operation this class does not defer).  ``zeroEntries`` starts an empty
-    matrix instead of writing zeros into the stored pattern.  The matrix holds
-    the same entries (sums of the same numbers, in another order).
-    """
-    if base not in _TRIPLET_MATRIX_CLASSES:
-        class TripletMatrix(base):
-            # _csr: the assembled part (None: empty); _pending: (values, rows, cols) to add
-            @property
-            def matrix(self):
-                pending, self._pending = self._pending, []
-                if pending:
-                    data, rows, cols = (np.concatenate(a) for a in zip(*pending))
-                    added = sp.csr_matrix((data, (rows, cols)), shape=self._dims)
-                    self._csr = added if self._csr is None else self._csr + added
-                elif self._csr is None:
-                    self._csr = sp.csr_matrix(self._dims)
-                return self._csr
-
-            @matrix.setter
-            def matrix(self, value):
-                self._csr, self._pending, self._dims = value, [], value.shape
-
-            @matrix.deleter
-            def matrix(self):
-                self._csr, self._pending = None, []
-
-            @property
-            def _shape(self):
-                return self._dims
-
-            def addAt(self, vector, id1, id2):
-                vector, id1, id2 = (np.asarray(a).ravel() for a in (vector, id1, id2))
-                assert len(id1) == len(id2) == len(vector)
-                self._pending.append((vector.astype(float, copy=False), id1, id2))
-
-            def _iadd(self, other, sign=1):
-                if not isinstance(other, TripletMatrix) or other._dims != self._dims:
-                    return super()._iadd(other, sign)
-                csr, pending = other._csr, list(other._pending)  # a snapshot: other may be self
-                if csr is not None and csr.nnz:
-                    coo = csr.tocoo()
-                    self._pending.append((sign * coo.data, coo.row, coo.col))
-                self._pending.extend(pending if sign == 1 else [(sign * v, r, c) for v, r, c in pending])
-                return self
-
-            def zeroEntries(self):
-                self._csr, self._pending = None, []
-
-        TripletMatrix.__name__ = f"Triplet{base.__name__}"
-        _TRIPLET_MATRIX_CLASSES[base] = TripletMatrix
-    return _TRIPLET_MATRIX_CLASSES[base]
-
-
-class LinearLUSolver(fp.LinearLUSolver):
-    """FiPy's LU solver; with the SciPy suite its matrices collect their entries as
-    triplets (:func:`_triplet_matrix_class`), other suites are left as they are."""
-
-    @property
-    def _matrixClass(self):
-        base = super()._matrixClass
-        return _triplet_matrix_class(base) if issubclass(base, _ScipyMatrix) else base
-
-
-def default_solver(stock=False):
-    """Direct LU (FIPY_NOTES: fastest in 1D).  The tolerance is absolute and tiny:
-    FiPy's default RHS-relative tolerance can skip the solve and stall sweeps.
-    ``stock``: FiPy's own LinearLUSolver and matrix class, with the same settings
-    (for comparisons)."""
-    return (fp.LinearLUSolver if stock else LinearLUSolver)(tolerance=1e-12, criterion="unscaled",
-                                                            iterations=3)
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""The cheaper FiPy assembly (cavities.terms, cavities.stepper.LinearLUSolver) against
+"""The cheaper FiPy assembly (cavities.terms, cavities.fipy_fast.LinearLUSolver) against
 FiPy's own: the same matrices and solutions, on 1D and 2D meshes, with and without
 constraints."""
 import contextlib
