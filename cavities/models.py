@@ -276,6 +276,16 @@ def _mu_equation(mu, homogeneous, capillary):
     return fp.ImplicitSourceTerm(coeff=1.0, var=mu) == rhs + capillary
 
 
+def require_1d_mechanics(domain, model):
+    """The mechanics of the models with a solid (the uniaxial stress sigma'_xx(J), the force
+    balance with K_xx, the Lagrangian d_XX of (2.38)) are 1D closures: on a mesh of another
+    dimension they would be silently wrong, so building such a model there stops at once."""
+    if domain.dim != 1:
+        raise ParameterError(f"{model} on a {domain.dim}D mesh: its mechanics (uniaxial sigma'_xx(J), "
+                             "the Lagrangian damage gradient) are 1D only; allowed: a 1D domain (the "
+                             "solid-free scenes gas-liquid and rigid-imbibition run on any mesh)")
+
+
 class DamageEquation:
     """The damage equation (2.38) divided by kappa_c J, Newton-linearised in (phi, d):
 
@@ -373,6 +383,7 @@ class LiquidSolidModel(Model):
     rate_limited = ("phi",)  # d follows phi instantly (elliptic (2.38)): any tension damages
 
     def __init__(self, domain, params, options, phi_init, d_init=None):
+        require_1d_mechanics(domain, "LiquidSolidModel")
         super().__init__(domain, params, options)
         p = params
         self.mixing = float(options.get("mixing", 1.0))
@@ -629,6 +640,7 @@ class ThreePhaseModel(Model):
     bounded = ("d",)
 
     def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None):
+        require_1d_mechanics(domain, "ThreePhaseModel")
         super().__init__(domain, params, options)
         p = params
         self.mapped = bool(domain.mapped)

@@ -3,7 +3,7 @@ Newton convergence, and the model holding only the variables its scene needs."""
 import numpy as np
 import pytest
 
-from cavities import physics, runner, scenes
+from cavities import models, physics, runner, scenes
 from cavities.figures import fig2_5_case, front_position, rms_against_sharp
 from cavities.stepper import Stepper, default_solver
 
@@ -140,3 +140,19 @@ def test_gas_liquid_model_runs_unchanged_on_a_2d_mesh():
     assert m.totals()["gas"] == pytest.approx(gas0, abs=1e-12)
     assert np.ptp(m.phi_g.value) > 0.02  # the 2D spinodal instability grows
     assert st.stats.steps > 0 and np.mean(st.stats.sweep_history) < 5
+
+
+@pytest.mark.parametrize("kind", ["three-phase", "liquid-solid"])
+def test_a_model_with_1d_mechanics_refuses_a_2d_mesh(kind):
+    """sigma'_xx(J), the K_xx force balance and d_XX are 1D closures: on a 2D mesh the model
+    stops before it is built, naming why, instead of computing something wrong."""
+    from cavities.domains import Periodic2D
+    from cavities.parameters import ParameterError
+    dom = Periodic2D(8)
+    _, p, o, *_ = scenes.setup("formation" if kind == "three-phase" else "liquid-solid", cells=8)
+    phi = np.full(dom.ncells, 0.5)
+    with pytest.raises(ParameterError, match="on a 2D mesh: its mechanics .* are 1D only"):
+        if kind == "three-phase":
+            models.ThreePhaseModel(dom, p, o, 0.3 * phi, phi)
+        else:
+            models.LiquidSolidModel(dom, p, o, phi)
