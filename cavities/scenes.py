@@ -232,6 +232,9 @@ SCENES: Dict[str, Scene] = {}
 GRADIENT_FLOW = "gradient-flow-1"
 #: the same, with BDF2 (time_order 2, time_rtol 0.006) as the formation scene's default
 GRADIENT_FLOW_BDF2 = "gradient-flow-1+bdf2"
+#: the collapse scene's, since its Newton sweeps may take 16 (not 10) before a step is cut: a
+#: default that changes every run's step sequence changes the tag, so cached runs are remade
+GRADIENT_FLOW_16_SWEEPS = "gradient-flow-1+16-sweeps"
 
 
 def _register(scene):
@@ -401,9 +404,13 @@ _register(Scene(
              **_STEP_OPTIONS},
     cells=500, t_end=3000.0, times=(0.0,),
     t_end_from_options=_collapse_t_end, times_from_options=_collapse_times,
+    # max_sweeps 16: where the solid recompacts, a cell's damage switches branch (d 0.998 -> 0.02)
+    # and Newton needs 9-16 sweeps at any dt; with 10, every run cut 15-320 steps for it and two
+    # Fig 4.7 runs failed (docs/collapse.md); Fig 4.2: 327 -> 276 steps, numbers to 1e-6
     stepper=StepperOptions(dt0=1e-4, dt_max=1e6, max_change=0.3, tol=1e-5,
-                           max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_collapse, discretisation=GRADIENT_FLOW, interfaces=lambda p, o: _three_phase_interfaces(p),
+                           max_sweeps=16, hard_sweeps=7, damping=True),
+    build=_build_collapse, discretisation=GRADIENT_FLOW_16_SWEEPS,
+    interfaces=lambda p, o: _three_phase_interfaces(p),
 ))
 
 def get(name) -> Scene:
