@@ -27,13 +27,13 @@ import numpy as np
 from cavities import fipy_fast, scenes
 from cavities.stepper import Snapshots, Stepper
 
-#: {scene: (field, t_start, t_end, coarsest dt, cells or None for --cells, reduce)}
+#: {case: (scene, field, t_start, t_end, coarsest dt, cells or None for --cells, reduce)}
 CASES = {
-    "rigid-imbibition": ("S_g", 0.0, 0.1, 1e-3, None, None),
-    "liquid-solid": ("phi", 0.0, 0.2, 4e-3, None, None),
-    "gas-liquid": ("phi_g", 0.0, 2e-4, 4e-6, None, None),
-    "collapse": ("phi_g", 1000.0, 1500.0, 50.0, 500, None),
-    "collapse-plateau": ("sigma", 1000.0, 1500.0, 50.0, 500, lambda f: -f[0]),
+    "rigid-imbibition": ("rigid-imbibition", "S_g", 0.0, 0.1, 1e-3, None, None),
+    "liquid-solid": ("liquid-solid", "phi", 0.0, 0.2, 4e-3, None, None),
+    "gas-liquid": ("gas-liquid", "phi_g", 0.0, 2e-4, 4e-6, None, None),
+    "collapse": ("collapse", "phi_g", 1000.0, 1500.0, 50.0, 500, None),
+    "collapse-plateau": ("collapse", "sigma", 1000.0, 1500.0, 50.0, 500, lambda f: -f[0]),
 }
 
 
@@ -68,12 +68,12 @@ def main(argv=None):
     fipy_fast.from_environment()
     print("| scene (quantity, t) | time_order | dt | steps (rejected) | difference to dt/2 | ratio | order |")
     print("|---|---|---|---|---|---|---|")
-    for scene in a.scenes:
-        field, t_start, t_end, dt0, cells, reduce = CASES[scene]
+    for name in a.scenes:
+        scene, field, t_start, t_end, dt0, cells, reduce = CASES[name]
         span = f"{t_start:g} -> {t_end:g}" if t_start else f"{t_end:g}"
-        label = f"{scene.split('-plateau')[0]} ({'piston ' if reduce else ''}{field}, {span})"
+        label = f"{scene} ({'piston ' if reduce else ''}{field}, {span})"
         for order in (1, 2):
-            runs = [final(scene.split("-plateau")[0], field, t_start, t_end, dt0 / 2**i, order, cells or a.cells, reduce)
+            runs = [final(scene, field, t_start, t_end, dt0 / 2**i, order, cells or a.cells, reduce)
                     for i in range(a.halvings + 1)]
             diffs = [float(np.max(np.abs(runs[i][0] - runs[i + 1][0]))) for i in range(a.halvings)]
             for i, d in enumerate(diffs):
