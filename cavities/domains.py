@@ -281,12 +281,10 @@ class PistonMapped1D(Bounded1D):
 
     def geometry(self, times):
         """As :meth:`Domain.geometry` (``volume`` on the mapped mesh x*), plus the piston
-        position ``delta`` (one per snapshot) and the cells' physical positions ``x_phys``
-        (len(times), N)."""
+        position ``delta`` (one per snapshot); the physical positions follow from it
+        (:func:`cavities.results.physical_positions`)."""
         out = super().geometry(times)
-        times = np.asarray(times, float)
-        out["delta"] = np.array([self.delta(t) for t in times])
-        out["x_phys"] = np.array([self.positions(t) for t in times]).reshape(len(times), self.ncells)
+        out["delta"] = np.array([self.delta(t) for t in np.asarray(times, float)])
         return out
 
     def map_factors(self, t, dt=0.0):

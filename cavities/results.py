@@ -3,7 +3,8 @@
 ``result.npz`` holds ``x`` (the cell centres' x coordinates, shape (N,)), ``t`` (snapshot
 times), one array per field of shape ``(len(t), N)``, the geometry (``volume`` (N,) of each
 cell; ``centres`` (N, dim) on a mesh of dimension > 1; on the piston-mapped domain, where x
-is the fixed mesh x*, ``delta`` (len(t),) and the physical positions ``x_phys`` (len(t), N))
+is the fixed mesh x*, ``delta`` (len(t),), from which :class:`Result` derives the physical
+positions ``x_phys`` = delta + (1 - delta) x (len(t), N), not stored)
 and the per-step series (``energy_t``, ``energy``:
 the discrete free energy after every accepted step, the physical total on a mapped domain;
 ``energy_dissipation``, ``energy_power``: the two rates of its balance dF/dt = -dissipation
@@ -36,6 +37,10 @@ PRECISIONS = {"double": np.float64, "single": np.float32}
 #: arrays of result.npz that place the cells (``Domain.geometry``), not fields
 GEOMETRY = ("volume", "centres", "delta", "x_phys")
 
+#: geometry that :class:`Result` derives from the stored arrays, so never writes (files
+#: written before 2026-12-18 hold x_phys; it is read back and re-derived the same)
+DERIVED_GEOMETRY = ("x_phys",)
+
 #: arrays of result.npz that are per-step series, not snapshot fields
 SERIES = ("energy_t", "energy", "energy_dissipation", "energy_power")
 
@@ -50,6 +55,10 @@ class Result:
     series: Dict[str, np.ndarray] = field(default_factory=dict)
     #: cell volumes and positions (:data:`GEOMETRY`)
     geometry: Dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if "delta" in self.geometry and "x_phys" not in self.geometry:
+            self.geometry["x_phys"] = physical_positions(self.x, self.geometry["delta"])
 
     def __getitem__(self, name):
         return self.fields[name]
@@ -67,7 +76,8 @@ class Result:
         os.makedirs(out, exist_ok=True)
         dtype = PRECISIONS[precision]
         fields = {k: np.asarray(v).astype(dtype, copy=False) for k, v in self.fields.items()}
-        arrays = dict(x=self.x, t=self.t, **fields, **self.series, **self.geometry)
+        stored = {k: v for k, v in self.geometry.items() if k not in DERIVED_GEOMETRY}
+        arrays = dict(x=self.x, t=self.t, **fields, **self.series, **stored)
         with _replacing(os.path.join(out, "result.npz"), "wb") as fh:
             (np.savez_compressed if compress else np.savez)(fh, **arrays)
         meta = dict(self.meta, version=__version__, fields=sorted(self.fields), precision=precision)
@@ -87,6 +97,13 @@ class Result:
         series = {k: arrays.pop(k) for k in SERIES if k in arrays}
         geometry = {k: arrays.pop(k) for k in GEOMETRY if k in arrays}
         return cls(x=x, t=t, fields=arrays, meta=meta, series=series, geometry=geometry)
+
+
+def physical_positions(x_star, delta):
+    """The cells' physical positions x = delta + (1 - delta) x* on the piston-mapped mesh
+    (the inverse of (4.6)): one row per piston position ``delta``."""
+    delta = np.asarray(delta, float)[:, None]
+    return delta + (1.0 - delta) * np.asarray(x_star, float)[None, :]
 
 
 @contextlib.contextmanager

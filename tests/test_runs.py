@@ -421,7 +421,8 @@ def test_kill_9_leaves_a_folder_that_loads_with_every_snapshot(tmp_path):
 
 def test_a_collapse_result_carries_the_piston_and_the_physical_positions(tmp_path):
     """On the piston-mapped mesh x is x*; result.npz adds delta per snapshot (the schedule's)
-    and x_phys = delta + (1 - delta) x* per snapshot."""
+    and Result derives x_phys = delta + (1 - delta) x* per snapshot from it (not stored: it
+    would be most of a compressed Fig 4.7 run)."""
     r = runner.run("collapse", cells=60, t_end=40.0, times=(0.0, 20.0, 40.0), out=str(tmp_path), progress=False)
     back = Result.load(str(tmp_path))
     delta = back.geometry["delta"]
@@ -431,4 +432,6 @@ def test_a_collapse_result_carries_the_piston_and_the_physical_positions(tmp_pat
     np.testing.assert_allclose(back.geometry["x_phys"], delta[:, None] + (1 - delta[:, None]) * back.x[None, :],
                                rtol=0, atol=1e-15)
     assert back.geometry["x_phys"][-1][0] > back.x[0]  # the cells moved with the piston
+    with np.load(str(tmp_path / "result.npz")) as stored:
+        assert "delta" in stored.files and "x_phys" not in stored.files
     assert back.geometry["volume"].sum() == pytest.approx(1.0)
