@@ -142,6 +142,8 @@ def case_numbers(r) -> Dict:
                 delta_1=_nan_none(diag.delta_1), delta_invaded=_nan_none(diag.delta_invaded),
                 delta_2=_nan_none(diag.delta_2), sigma_plat=_nan_none(diag.sigma_plat),
                 sigma_plat_spread=_nan_none(diag.sigma_plat_spread),
+                sigma_plat_trend=_nan_none(diag.sigma_plat_trend),
+                sigma_plat_ripple=_nan_none(diag.sigma_plat_ripple),
                 S_g_plat=_nan_none(plateau_saturation(diag)),
                 S_g_core=_nan_none(plateau_saturation(diag, "S_g_core")),
                 sigma_plat_coexistence=None if co is None else co.sigma_plat,

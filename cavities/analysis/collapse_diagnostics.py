@@ -30,7 +30,12 @@ totals (``result.meta["totals"][i]["delta"]``).  Definitions and thresholds:
   [delta_inv + f (delta_2 - delta_inv), delta_2 - f (delta_2 - delta_inv)], f = ``trim`` (0.1),
   which leaves out the rounded onset and the drop when the cavity vanishes; its standard
   deviation there is ``sigma_plat_spread``.  Without a collapse the plateau runs to the
-  last advancing snapshot.
+  last advancing snapshot.  The spread has two parts: ``sigma_plat_trend``, the change of
+  the least-squares line through the plateau from its first to its last snapshot (the
+  plateau is flat if it is small), and ``sigma_plat_ripple``, the standard deviation about
+  that line: a mesh ripple, periodic in delta with about one cell's advance, as the
+  invasion front crosses the cells (2.3e-4 sigma_plat peak to peak at 500 cells, five
+  times smaller at 1000; docs/collapse.md).
 * **delta_1** (first pore invasion): where the pre-invasion stress line meets the plateau,
   sigma bar = a + b delta fitted on delta in [delta_inv/4, 3 delta_inv/4] (past the start-up
   adjustment, before the rounding of the kink); the kink of Fig 4.3, independent of the
@@ -76,6 +81,8 @@ class CollapseDiagnostics:
     delta_2: float = math.nan
     sigma_plat: float = math.nan
     sigma_plat_spread: float = math.nan
+    sigma_plat_trend: float = math.nan
+    sigma_plat_ripple: float = math.nan
     thresholds: Dict[str, float] = field(default_factory=dict)
 
     def column(self, name):
@@ -196,6 +203,10 @@ def diagnose_collapse(result, p: Optional[Parameters] = None, solid_free=0.5, ga
     if plateau.any():
         out.sigma_plat = float(np.mean(sig[plateau]))
         out.sigma_plat_spread = float(np.std(sig[plateau]))
+    if plateau.sum() >= 3 and np.ptp(d[plateau]) > 0:
+        slope, icpt = np.polyfit(d[plateau], sig[plateau], 1)
+        out.sigma_plat_trend = float(slope * np.ptp(d[plateau]))
+        out.sigma_plat_ripple = float(np.std(sig[plateau] - (icpt + slope * d[plateau])))
     pre = advancing & (d >= 0.25 * d_inv) & (d <= 0.75 * d_inv)
     out.delta_1 = d_inv
     if pre.sum() >= 2 and math.isfinite(out.sigma_plat):
