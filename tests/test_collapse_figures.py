@@ -338,8 +338,17 @@ def test_fig4_7_published_runs_fit_4_11_and_show_s_g_rising_with_chi_gl(tmp_path
         assert (q["sigma_plat"] is None) == (q["sigma_plat_coexistence"] is None), q["name"]
     plateaus = [q for q in s["a"] + s["b"] if q["sigma_plat"] is not None]
     assert len(plateaus) >= 0.9 * len(s["a"] + s["b"])
-    for q in plateaus:
-        assert q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
+    # flat: the fitted line changes by less than 0.5 % across the plateau (at most 0.23 %,
+    # at D = 0.65, chi_gs = 2, chi_gsl = 1 near that critical point); about it, the mesh
+    # ripple of the invasion front crossing the cells, below 1e-3 (at most 8.4e-4 at 500
+    # cells; five times smaller at 1000: docs/collapse.md)
+    # (one run, a:D=0.65,chi_gs=3,chi_gsl=5, stops at delta* 3e-3 past its invasion: a plateau
+    # of one snapshot, no line)
+    lined = [q for q in plateaus if q["sigma_plat_trend"] is not None]
+    assert len(lined) >= len(plateaus) - 1
+    for q in lined:
+        assert abs(q["sigma_plat_trend"]) < 5e-3 * q["sigma_plat"], q["name"]
+        assert q["sigma_plat_ripple"] < 1e-3 * q["sigma_plat"], q["name"]
     _agrees_with_coexistence(plateaus)
     # the thermodynamic exponent of the invaded region's liquid: that of its core, about -3.1;
     # the region mean's -2.4 comes from its diffuse edges (docs/collapse.md)
