@@ -19,8 +19,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import numpy as np  # noqa: E402
 
 from cavities.analysis import collapse_diagnostics as cd  # noqa: E402
-from cavities.collapse_figures import plateau_mask, pre_invasion_slope  # noqa: E402
-from cavities.figures import Case  # noqa: E402
+from cavities.analysis.collapse_summary import plateau_mask, pre_invasion_slope  # noqa: E402
+from cavities.sweep import Case  # noqa: E402
 from cavities.sweep import run_sweep  # noqa: E402
 
 

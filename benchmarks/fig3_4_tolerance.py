@@ -3,7 +3,7 @@ realisations of the noise, for each ``time_rtol`` setting, against the smallest 
 
     python benchmarks/fig3_4_tolerance.py [--seeds 5] [--time-rtol 0.1 0.2] [--workers 2]
 
-Each case is a Fig 3.4 run (N = 500, the figure's noise and stop, ``figures.FIG3_4``) with
+Each case is a Fig 3.4 run (N = 500, the figure's noise and stop, ``cavities.figures.chapter3.FIG3_4``) with
 ``time_rtol`` set; runs are cached under benchmarks/out/fig3_4_tolerance/ (delete to re-time).
 Columns per D and setting: the mean sweeps and wall time of a run, runs that formed cavities,
 the mean and spread (std) over the seeds of the mean cavity size Delta_g, and the mean
@@ -19,7 +19,8 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from cavities.figures import FIG3_4, Case  # noqa: E402
+from cavities.figures.chapter3 import FIG3_4
+from cavities.sweep import Case  # noqa: E402
 from cavities.sweep import run_sweep  # noqa: E402
 
 

@@ -23,7 +23,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import numpy as np  # noqa: E402
 
 from cavities.analysis import diagnostics  # noqa: E402
-from cavities.figures import Case  # noqa: E402
+from cavities.sweep import Case  # noqa: E402
 from cavities.parameters import Parameters  # noqa: E402
 from cavities.scenes import SCENES  # noqa: E402
 from cavities.sweep import run_sweep  # noqa: E402

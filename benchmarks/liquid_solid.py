@@ -24,10 +24,10 @@ def main():
     ap.add_argument("--tols", default="1e-4,1e-6,1e-8")
     ap.add_argument("--t-end", type=float, default=10.0)
     args = ap.parse_args()
-    from cavities.cli import _import_fipy_cleanly
-    _import_fipy_cleanly()
+    from cavities.fipy_env import import_fipy_cleanly
+    import_fipy_cleanly()
     from cavities import runner
-    from cavities.figures import rms_against_sharp
+    from cavities.analysis.sharp_interface import rms_against_sharp
 
     cells = [int(c) for c in args.cells.split(",")]
     tols = [float(t) for t in args.tols.split(",")]

@@ -26,10 +26,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=10)
     ap.add_argument("--stock", action="store_true", help="also time FiPy's stock coupled assembly")
     args = ap.parse_args()
-    from cavities.cli import _import_fipy_cleanly
-    _import_fipy_cleanly()
+    from cavities.fipy_env import import_fipy_cleanly
+    import_fipy_cleanly()
     from cavities import fipy_fast, scenes
-    from cavities.stepper import default_solver
+    from cavities.solvers import default_solver
     fipy_fast.from_environment()
 
     print("| scene | unknowns | " + " | ".join(f"N={n} [ms/sweep]" for n in args.cells.split(",")) + " |")

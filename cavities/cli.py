@@ -12,8 +12,9 @@ import json
 import os
 import sys
 
+from .fipy_env import import_fipy_cleanly
 from .parameters import ParameterError
-from .results import _jsonable
+from .results import jsonable
 
 #: FiPy's own command-line flags (fipy/tools/parser.py, fipy/solvers, fipy/tools/inline.py)
 FIPY_FLAGS = ("--petsc", "--trilinos", "--scipy", "--pyamgx", "--inline", "--cache", "--no-cache",
@@ -125,16 +126,6 @@ def _calculator(name, preset_name, set_values):
     return toy.calculate(settings)
 
 
-def _import_fipy_cleanly():
-    os.environ.setdefault("FIPY_SOLVERS", "scipy")
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    argv, sys.argv = sys.argv, sys.argv[:1]
-    try:
-        import fipy  # noqa: F401
-    finally:
-        sys.argv = argv
-
-
 def _list():
     from . import figures, parameters, scenes
     print("scenes:")
@@ -159,12 +150,12 @@ def main(argv=None):
             print(f"cavities: error: {err}", file=sys.stderr)
             return 2
         if args.json:
-            print(json.dumps(_jsonable(out)))
+            print(json.dumps(jsonable(out)))
         else:
             for k, v in out.items():
                 print(f"{k:14s} {v}")
         return 0
-    _import_fipy_cleanly()
+    import_fipy_cleanly()
     try:
         if args.command == "list":
             _list()

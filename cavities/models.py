@@ -37,13 +37,10 @@ import numpy as np
 import fipy as fp
 
 from . import physics
+from .errors import InadmissibleState
 from .parameters import ParameterError
 from .terms import (CellCoefficient, DiffusionTerm, NewtonFlux, NewtonMobilityFlux, NewtonSourceTerm, couple,
                     face_divergence, face_variable)
-
-
-class InadmissibleState(RuntimeError):
-    """A sweep produced NaN or a volume fraction outside (0, 1)."""
 
 
 class Model:

@@ -164,6 +164,10 @@ PRESETS: Dict[str, Tuple[Dict[str, float], Dict[str, Any]]] = {
                dict(Delta_g0=0.18, piston_speed=1e-4)),
 }
 
+#: piston positions of the Fig 4.2 snapshots (t = 10, 445, 1045, 1640, 2240 at speed 1e-4):
+#: the collapse scene always takes a snapshot there, and Fig 4.2 draws those
+FIG4_2_DELTAS = (0.001, 0.0445, 0.1045, 0.164, 0.224)
+
 
 def preset(name: str) -> Tuple[Parameters, Dict[str, Any]]:
     """The parameters and scene options of a named preset."""

@@ -82,7 +82,7 @@ class Result:
             (np.savez_compressed if compress else np.savez)(fh, **arrays)
         meta = dict(self.meta, version=__version__, fields=sorted(self.fields), precision=precision)
         with _replacing(os.path.join(out, "result.json"), "w") as fh:
-            json.dump(_jsonable(meta), fh, indent=2, sort_keys=True)
+            json.dump(jsonable(meta), fh, indent=2, sort_keys=True)
         if fmt == "xdmf":
             write_xdmf(self, os.path.join(out, "result.xdmf"))
         return out
@@ -121,11 +121,17 @@ def check_precision(precision):
         raise ParameterError(f"precision = {precision!r} is not allowed; allowed: {', '.join(PRECISIONS)}")
 
 
-def _jsonable(obj):
+def finite_or_none(value):
+    """``value`` as a float, or None if it is None, NaN or infinite (JSON has no NaN)."""
+    return None if value is None or not np.isfinite(value) else float(value)
+
+
+def jsonable(obj):
+    """``obj`` with numpy arrays and scalars, tuples and dict keys made JSON-ready."""
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, np.generic):

@@ -20,10 +20,9 @@ from . import fipy_fast
 from . import scenes as scenes_mod
 from .interrupts import Interrupted, stop_on_signals
 from .results import Result, check_precision
-from .stepper import Checkpoint, Energy, Progress, RunFailed, Snapshots, Stepper, Tracker
-
-
-#: an interface narrower than this many cells is reported before the run
+from .stepper import Stepper
+from .trackers import Checkpoint, Energy, Progress, Snapshots, Tracker
+from .errors import RunFailed
 MIN_INTERFACE_CELLS = 2.0
 
 

@@ -14,8 +14,9 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import domains, models
-from .parameters import OPEN_UNIT, POSITIVE, Choice, ParameterError, Parameters, Range, check, preset
-from .stepper import SteadyState, StepperOptions, Tracker
+from .parameters import FIG4_2_DELTAS, OPEN_UNIT, POSITIVE, Choice, ParameterError, Parameters, Range, check, preset
+from .stepper import StepperOptions
+from .trackers import SteadyState, Tracker
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ class Scene:
         if self.stop is not None:
             return self.stop(domain, params, options)
         if self.steady:
-            from .stepper import SteadyState
+            from .trackers import SteadyState
             return SteadyState(self.steady_rate)
         return None
 
@@ -323,8 +324,6 @@ _register(Scene(
 
 
 # -- deformation-driven cavity collapse: piston-mapped domain (4.1)-(4.10) ---------
-#: piston positions of the Fig 4.2 snapshots (t = 10, 445, 1045, 1640, 2240 at speed 1e-4)
-FIG4_2_DELTAS = (0.001, 0.0445, 0.1045, 0.164, 0.224)
 
 
 def collapse_schedule(o):

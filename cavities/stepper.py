@@ -1,4 +1,4 @@
-"""Time stepping: Newton sweeps, adaptive steps, retries, and trackers.
+"""Time stepping: Newton sweeps, adaptive steps and retries (trackers: :mod:`cavities.trackers`).
 
 One step: remember the state, tell the model the time it steps to
 (``model.set_time(t + dt, dt)``, for time-dependent coefficients such as a moving
@@ -10,28 +10,22 @@ After an accepted step dt grows when few sweeps were needed and shrinks when
 many were.  ``max_failures`` rejections in a row stop the run with
 :class:`RunFailed`; the caller (``cavities.runner``) saves what was computed.
 
-Trackers (small objects with one job, in the manner of py-pde) see the run
-after every accepted step: snapshots at requested times, progress, steady-state
-detection, checkpoints.
+Trackers (:mod:`cavities.trackers`) see the run after every accepted step.
 """
 from __future__ import annotations
 
-import json
 import math
-import os
 import re
-import sys
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
-import fipy as fp
 
-from .models import InadmissibleState
+from .errors import InadmissibleState, NoConvergence, RunFailed
 from .parameters import POSITIVE, Range, check
-from .results import SERIES
-from .solvers import default_solver  # noqa: F401 (the stepper's solver; part of its interface)
+from .trackers import Tracker
+from .solvers import default_solver
 
 
 #: A step whose Newton sweeps converged on its last allowed attempt, after a time-error
@@ -46,14 +40,6 @@ LAST_ATTEMPT_TIME_ERROR = 2.0
 #: The error is measured relative to the step's own change, so it is of first order in dt
 #: (about s dt / (2 time_rtol) for a mode growing at rate s); see ``_error_step_factor``.
 ERROR_TARGET = 0.7
-
-
-class RunFailed(RuntimeError):
-    """Repeated step failure; ``t`` is the time reached."""
-
-    def __init__(self, message, t):
-        super().__init__(message)
-        self.t = t
 
 
 @dataclass(frozen=True)
@@ -148,6 +134,15 @@ class Stepper:
         self._nonsmooth = False  # the last accepted step crossed a switch (BDF2 falls back to BE)
         self.order = 1  # the order of the current attempt
         self._error_shrink = options.shrink
+
+    def predictor_history(self):
+        """(state, dt) of the last accepted step, or None: what a checkpoint keeps so that a
+        resumed run predicts its first step as the uninterrupted run does."""
+        return self._previous
+
+    def restore_predictor_history(self, previous):
+        """Set what :meth:`predictor_history` returned (from a checkpoint)."""
+        self._previous = previous
 
     def _predict(self, dt):
         """Linear extrapolation of the last step (the first Newton iterate); returns it."""
@@ -262,10 +257,10 @@ class Stepper:
         """Set the retry's step factor from the last time error (at most 0.9, at least 0.2)
         and reject the step."""
         self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
-        raise _NoConvergence(f"time error {err:.3g} > 1{note}")
+        raise NoConvergence(f"time error {err:.3g} > 1{note}")
 
     def _attempt(self, dt, last=False):
-        """One step of size dt; returns StepInfo or raises InadmissibleState/_NoConvergence.
+        """One step of size dt; returns StepInfo or raises InadmissibleState/NoConvergence.
         ``last``: the step's last allowed attempt, after a time-error rejection (see ``step``)."""
         m, o = self.model, self.options
         self.order = self._order()
@@ -308,7 +303,7 @@ class Stepper:
             if not damped and (change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol)):
                 step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in m.limited_fields())
                 if step_change > o.max_change:
-                    raise _NoConvergence(f"change per step {step_change:.3g} > max_change")
+                    raise NoConvergence(f"change per step {step_change:.3g} > max_change")
                 err = math.nan
                 if o.time_rtol is not None and guess is not None:
                     err = self._time_error(dt, start, new, guess)
@@ -319,7 +314,7 @@ class Stepper:
         # a damped update never counts as converged: say so, a tiny update is then not the issue
         # (after a colon: the rejection category, the text before it, stays the same)
         damped_note = (f": {n_damped} of them damped to keep the fractions in (0, 1)" if n_damped else "")
-        raise _NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g}){damped_note}")
+        raise NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g}){damped_note}")
 
     def step(self, dt_limit=math.inf):
         """Advance by one accepted step (at most ``dt_limit``)."""
@@ -332,8 +327,8 @@ class Stepper:
             try:
                 info = self._attempt(dt, last=time_error_before and failures == o.max_failures - 1)
                 if dt < o.dt_min:
-                    raise _NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
-            except (_NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
+                    raise NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
+            except (NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
                 m.set_state(saved)
                 m.set_time(self.t)
                 self.stats.rejected += 1
@@ -366,7 +361,7 @@ class Stepper:
                     self.dt = dt * 0.7
             return info
 
-    def run(self, t_end, trackers: Sequence["Tracker"] = ()):
+    def run(self, t_end, trackers: Sequence[Tracker] = ()):
         """Step to ``t_end`` (or until a tracker stops the run)."""
         check("t_end", t_end, Range(self.t, math.inf))
         wall0 = time.perf_counter()
@@ -386,10 +381,6 @@ class Stepper:
             for tr in trackers:
                 tr.finish(self)
         return self
-
-
-class _NoConvergence(RuntimeError):
-    pass
 
 
 def _quadratic_extrapolation_weights(dt, dt1, dt2):
@@ -413,225 +404,3 @@ def _bdf2_error_weight(dt, dt1, dt2):
     return e_bdf / (e_bdf - e_pred)
 
 
-# ---------------------------------------------------------------------------
-# Trackers
-# ---------------------------------------------------------------------------
-
-
-class Tracker:
-    def start(self, stepper):
-        pass
-
-    def next_time(self, stepper):
-        """The next time the run must land on exactly (inf if none)."""
-        return math.inf
-
-    def after_step(self, stepper, info) -> bool:
-        """Return True to stop the run."""
-        return False
-
-    def finish(self, stepper):
-        pass
-
-
-class Snapshots(Tracker):
-    """Record the model's output fields at the requested times (t = start included)."""
-
-    def __init__(self, times):
-        self.times = sorted(float(t) for t in times)
-        self.t: List[float] = []
-        self.fields: Dict[str, List[np.ndarray]] = {}
-        self.totals: List[Dict[str, float]] = []
-
-    def record(self, stepper):
-        self.t.append(stepper.t)
-        for k, v in stepper.model.fields().items():
-            self.fields.setdefault(k, []).append(np.array(v))
-        self.totals.append(stepper.model.totals())
-
-    def _due(self, stepper):
-        """Requested times not yet recorded that the run has reached."""
-        return [t for t in self.times[len(self.t):] if t <= stepper.t * (1 + 1e-12) + 1e-300]
-
-    def start(self, stepper):
-        if self._due(stepper):
-            self.record(stepper)
-
-    def next_time(self, stepper):
-        rest = self.times[len(self.t):]
-        return rest[0] if rest else math.inf
-
-    def after_step(self, stepper, info):
-        if self._due(stepper):
-            self.record(stepper)
-        return False
-
-
-class Energy(Tracker):
-    """The model's discrete free energy (``model.energy()``) at the start and after every
-    accepted step: the record of the energy law (a gradient flow's energy never rises), with
-    the two rates of the energy balance dF/dt = -dissipation + boundary power
-    (``model.dissipation()``, ``model.boundary_power()``) at the same states, so that a run
-    with imposed fluxes or a moving wall can be checked against the work done on it."""
-
-    #: result.npz / checkpoint names of the series, in the order of :meth:`series`
-    NAMES = SERIES
-
-    def __init__(self):
-        self.t: List[float] = []
-        self.energy: List[float] = []
-        self.dissipation: List[float] = []
-        self.power: List[float] = []
-
-    def record(self, stepper):
-        m = stepper.model
-        self.t.append(stepper.t)
-        self.energy.append(float(m.energy()))
-        self.dissipation.append(float(m.dissipation()))
-        self.power.append(float(m.boundary_power()))
-
-    def series(self) -> Dict[str, np.ndarray]:
-        return {name: np.array(v) for name, v in zip(self.NAMES, (self.t, self.energy, self.dissipation, self.power))}
-
-    def restore(self, data):
-        """Continue the record held in ``data`` (a checkpoint's arrays); rates missing from an
-        older checkpoint are NaN."""
-        self.t, self.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
-        nan = [float("nan")] * len(self.t)
-        self.dissipation = [float(v) for v in data["energy_dissipation"]] if "energy_dissipation" in data else nan
-        self.power = [float(v) for v in data["energy_power"]] if "energy_power" in data else list(nan)
-
-    def start(self, stepper):
-        if not self.t or self.t[-1] < stepper.t:
-            self.record(stepper)
-
-    def after_step(self, stepper, info):
-        self.record(stepper)
-        return False
-
-
-class Progress(Tracker):
-    """A progress line on stderr every ``interval`` seconds of wall time (with the free
-    energy when an :class:`Energy` tracker is given)."""
-
-    def __init__(self, t_end, interval=2.0, stream=None, label="", energy: Optional[Energy] = None):
-        self.t_end, self.interval, self.label, self.energy = t_end, interval, label, energy
-        self.stream = stream or sys.stderr
-        self._tty = getattr(self.stream, "isatty", lambda: False)()
-        if not self._tty:
-            self.interval = max(interval, 15.0)
-        self._last = 0.0
-        self._t0 = 0.0
-
-    def start(self, stepper):
-        self._t0 = self._last = time.perf_counter()
-
-    def _line(self, stepper, end="\r"):
-        frac = min(1.0, stepper.t / self.t_end) if self.t_end > 0 else 1.0
-        bar = "#" * int(30 * frac)
-        s = stepper.stats
-        self.stream.write(f"{self.label}[{bar:<30}] t={stepper.t:.4g}/{self.t_end:.4g} "
-                          f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} "
-                          f"rejected={s.rejected}{self._energy()} {time.perf_counter() - self._t0:.1f}s{end}")
-        self.stream.flush()
-
-    def _energy(self):
-        return f" F={self.energy.energy[-1]:.7g}" if self.energy is not None and self.energy.energy else ""
-
-    def after_step(self, stepper, info):
-        now = time.perf_counter()
-        if now - self._last >= self.interval:
-            self._last = now
-            self._line(stepper, end="\r" if self._tty else "\n")
-        return False
-
-    def finish(self, stepper):
-        self._line(stepper, end="\n")
-
-
-class SteadyState(Tracker):
-    """Stop when max |d(evolved)/dt| < ``rate_tol`` over ``patience`` successive steps."""
-
-    status = "steady"
-
-    def __init__(self, rate_tol=1e-6, patience=5):
-        check("rate_tol", rate_tol, POSITIVE)
-        self.rate_tol, self.patience = rate_tol, patience
-        self.count = 0
-        self.reached: Optional[float] = None
-        self._prev = None
-
-    def start(self, stepper):
-        self._prev = stepper.model.evolved_values()
-
-    def after_step(self, stepper, info):
-        new = stepper.model.evolved_values()
-        rate = max(float(np.max(np.abs(new[k] - self._prev[k]))) for k in new) / info.dt
-        self._prev = new
-        self.count = self.count + 1 if rate < self.rate_tol else 0
-        self.last_rate = rate
-        if self.count >= self.patience:
-            self.reached = stepper.t
-            return True
-        return False
-
-
-class Checkpoint(Tracker):
-    """Save the model state, t and dt (and the predictor's last step) to ``path`` every
-    ``every`` seconds, with the snapshots recorded so far when ``snapshots`` is given, so that
-    a resumed run's result holds the whole record."""
-
-    def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None,
-                 energy: Optional[Energy] = None):
-        self.path, self.every, self.snapshots, self.energy = path, every, snapshots, energy
-        self._last = 0.0
-
-    def start(self, stepper):
-        self._last = time.perf_counter()
-
-    def save(self, stepper):
-        state = {f"state_{k}": v for k, v in stepper.model.get_state().items()}
-        if stepper._previous is not None:  # the predictor's last step, so a resume is exact
-            prev, prev_dt = stepper._previous
-            state.update({f"prev_{k}": v for k, v in prev.items()}, prev_dt=prev_dt)
-        snaps = self.snapshots
-        if snaps is not None:
-            state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
-                         **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
-        if self.energy is not None:
-            state.update(self.energy.series())
-        tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
-        np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
-        os.replace(tmp, self.path)
-
-    def after_step(self, stepper, info):
-        if time.perf_counter() - self._last >= self.every:
-            self._last = time.perf_counter()
-            self.save(stepper)
-        return False
-
-    def finish(self, stepper):
-        self.save(stepper)
-
-    @staticmethod
-    def load(path, stepper, snapshots: Optional["Snapshots"] = None, energy: Optional[Energy] = None):
-        """Restore ``stepper`` (and ``snapshots`` and ``energy``, if the checkpoint holds them;
-        returns whether it held the snapshots) from ``path``."""
-        data = np.load(path)
-        if energy is not None and "energy_t" in data.files:
-            energy.restore({k: data[k] for k in Energy.NAMES if k in data.files})
-        state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
-        stepper.model.set_state(state)
-        stepper.t = float(data["t"])
-        stepper.dt = float(data["dt"])
-        stepper.model.set_time(stepper.t)
-        if "prev_dt" in data.files:
-            prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
-            stepper._previous = (prev, float(data["prev_dt"]))
-        if snapshots is None or "snap_t" not in data.files:
-            return False
-        snapshots.t = [float(t) for t in data["snap_t"]]
-        snapshots.totals = json.loads(str(data["snap_totals"]))
-        snapshots.fields = {k[len("snap_"):]: list(data[k]) for k in data.files
-                            if k.startswith("snap_") and k not in ("snap_t", "snap_totals")}
-        return True

@@ -1,12 +1,12 @@
 """Parameter sweeps: many scene runs in parallel processes, each cached on disk, resumable.
 
-``run_sweep(cases, out_dir)`` runs :class:`cavities.figures.Case` objects with
+``run_sweep(cases, out_dir)`` runs :class:`Case` objects (one scene run each) with
 :func:`cavities.runner.run` on any ``concurrent.futures``-style executor: by
 default a local process pool (``spawn`` context, so no FiPy state is inherited),
 or a Dask ``distributed.Client`` (``pip install "cavities[dask]"``) for sweeps
 that outgrow one machine.
 
-Cache layout (the same as :func:`cavities.figures.compute` always used)::
+Cache layout (the figures' too: :func:`cavities.figures.compute`)::
 
     <out_dir>/<case name>/result.npz, result.json   one finished (or failed) case
     <out_dir>/<case name>.partial/                  a case being written (never read)
@@ -15,7 +15,7 @@ Cache layout (the same as :func:`cavities.figures.compute` always used)::
 A worker writes into ``<case>.partial`` and renames it into place when the run
 ends, so an interrupted sweep never leaves a half-written case that looks
 finished: rerunning computes only what is missing.  A case is reused when its
-``result.json`` matches its settings (:func:`cavities.figures._matches`).
+``result.json`` matches its settings (:func:`settings_match`).
 
 Failure policy: a case whose run fails (``RunFailed``, or any exception raised
 by the run) is saved with ``status: failed`` and its message, and the sweep goes
@@ -37,17 +37,58 @@ import sys
 import time
 import traceback
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Dict
 
+from .fipy_env import import_fipy_cleanly
 from .interrupts import stop_on_signals
 
-#: environment a worker needs before numpy/FiPy load (as ``cavities.cli`` sets it)
-WORKER_ENV = {"FIPY_SOLVERS": "scipy", "OMP_NUM_THREADS": "1"}
 #: each worker process should stay below this peak RSS (the sweep warns above it)
 RSS_LIMIT_MIB = 1024.0
 #: cavities.results.FINISHED, repeated: importing results (numpy) here would load numpy in a
 #: worker before _init_worker pins its threads
 FINISHED_STATUSES = ("complete", "steady", "formed")
 _SUFFIXES = (".partial", ".old")
+
+
+@dataclass(frozen=True)
+class Case:
+    """One scene run of a sweep (or behind a figure): ``scene`` with ``set_values`` over
+    ``preset`` at ``cells``, to ``t_end`` with snapshots at ``times`` (None: the scene's)."""
+
+    name: str
+    scene: str
+    set_values: Dict
+    cells: int
+    t_end: float = None
+    times: tuple = None
+    preset: str = None  # None: the scene's own preset
+    #: storage precision of the saved fields (``cavities.results.PRECISIONS``): "single" for
+    #: large sweeps whose figures read thresholds and means (Fig 4.7)
+    precision: str = "double"
+
+
+def settings_match(meta, case):
+    """A cached run is reused when its status is a finished one and its preset, parameters
+    and scene options (all of them, defaults included), resolution, end time and output
+    times are what ``case`` resolves to now, made by the scene's current discretisation
+    (``Scene.discretisation``): a changed default is recomputed, not silently
+    reused, and a run found under another case's name must agree in every parameter, not
+    only in those the case sets.  A parameter or option the cached run does not list is one
+    added later, whose default keeps the old behaviour."""
+    from .results import jsonable
+    from .scenes import setup  # imports FiPy: the caller has imported it cleanly
+    if meta.get("scene") != case.scene or meta.get("status") not in FINISHED_STATUSES:
+        return False
+    scene, resolved, options, cells, t_end, times = setup(case.scene, case.preset, case.set_values,
+                                                          case.cells, case.t_end, case.times)
+    params, opts = meta.get("parameters", {}), meta.get("options", {})
+    return (meta.get("preset") == (case.preset or scene.preset)
+            and meta.get("discretisation") == scene.discretisation
+            and meta.get("cells") == cells and meta.get("t_end") == t_end
+            and meta.get("times") == list(times)
+            and all(params.get(k, v) == v for k, v in jsonable(resolved.as_dict()).items())
+            and all(opts.get(k, v) == v for k, v in jsonable(options).items()))
 
 
 class SweepResults(dict):
@@ -66,10 +107,7 @@ class SweepResults(dict):
 # -- worker side ------------------------------------------------------------------
 def _init_worker():
     """Clean argv/env for FiPy before it (or numpy) is imported in this process."""
-    for k, v in WORKER_ENV.items():
-        os.environ.setdefault(k, v)
-    from .cli import _import_fipy_cleanly
-    _import_fipy_cleanly()
+    import_fipy_cleanly()
 
 
 def _peak_rss_mib():
@@ -116,7 +154,7 @@ def run_case(spec, out):
     ``pid``); the results themselves stay on disk."""
     _init_worker()  # also for executors without an initializer (Dask)
     from . import runner
-    from .stepper import RunFailed
+    from .errors import RunFailed
 
     partial = out + ".partial"
     shutil.rmtree(partial, ignore_errors=True)
@@ -171,9 +209,8 @@ def _load(out):
 
 
 def _settings_match(meta, case):
-    """The cache rule of :func:`cavities.figures._matches` without its status test."""
-    from .figures import _matches
-    return _matches(dict(meta, status="complete"), case)
+    """The cache rule of :func:`settings_match` without its status test."""
+    return settings_match(dict(meta, status="complete"), case)
 
 
 def _failure_result(case, message):
@@ -199,7 +236,7 @@ def local_pool(workers=None):
                                   mp_context=multiprocessing.get_context("spawn"))
 
 
-def _stop_pool(pool):
+def stop_pool(pool):
     """End a local pool now: end running workers, cancel what has not started."""
     if hasattr(pool, "terminate_workers"):  # Python >= 3.14
         pool.terminate_workers()
@@ -237,14 +274,14 @@ def _find_shared(case, share, exclude=None):
     return None
 
 
-def _signature(case):
+def signature(case):
     """What a run computes, whatever the case is called: the resolved scene, preset,
     parameters, options, resolution, end time and output times."""
     from . import scenes
-    from .results import _jsonable
+    from .results import jsonable
     scene, params, options, cells, t_end, times = scenes.setup(case.scene, case.preset, case.set_values,
                                                                case.cells, case.t_end, case.times)
-    return json.dumps(_jsonable([scene.name, case.preset or scene.preset, params.as_dict(), options,
+    return json.dumps(jsonable([scene.name, case.preset or scene.preset, params.as_dict(), options,
                                  cells, t_end, list(times)]), sort_keys=True, default=repr)
 
 
@@ -252,7 +289,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
               share=()):
     """Run every case not already on disk, in parallel; returns a :class:`SweepResults`.
 
-    ``cases``: :class:`cavities.figures.Case` objects with distinct names; each
+    ``cases``: :class:`Case` objects with distinct names; each
     is saved as ``<out_dir>/<name>/result.{npz,json}``.  ``executor``: any
     ``concurrent.futures``-style executor or a ``distributed.Client`` (which must
     see ``out_dir`` on a shared file system); default a ``spawn`` process pool of
@@ -267,8 +304,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     A KeyboardInterrupt, SIGINT or SIGTERM stops the workers and is raised again; finished
     cases stay on disk and the next call resumes from them.
     """
-    from .cli import _import_fipy_cleanly
-    _import_fipy_cleanly()  # validation builds no mesh but imports the scenes (FiPy)
+    import_fipy_cleanly()  # validation builds no mesh but imports the scenes (FiPy)
     cases = list(cases)
     _validate(cases)
     os.makedirs(out_dir, exist_ok=True)
@@ -300,7 +336,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     # the same run under several names: run the first, copy it to the others when it is done
     copies, first_of = {}, {}
     for case in list(todo):
-        sig = _signature(case)
+        sig = signature(case)
         if sig in first_of:
             copies.setdefault(first_of[sig], []).append(case)
             todo.remove(case)
@@ -367,7 +403,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         for fut in futures:
             fut.cancel()
         if own:
-            _stop_pool(executor)
+            stop_pool(executor)
         _write_log(out_dir, cases, found, log, time.perf_counter() - t0, interrupted=True)
         print(f"sweep: interrupted; {len(found) + done} of {len(cases)} cases are saved in "
               f"{out_dir}; run again to compute the other {len(todo) - done}", file=sys.stderr)

@@ -14,9 +14,9 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from cavities.cli import _import_fipy_cleanly  # noqa: E402
+from cavities.fipy_env import import_fipy_cleanly  # noqa: E402
 
 if __name__ == "__main__":
-    _import_fipy_cleanly()
+    import_fipy_cleanly()
     from cavities import figures
     figures.chapter_main(2, out=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "figures"))

@@ -1,5 +1,5 @@
 """Regenerate the computed figures of thesis Chapter 4: Figs 4.2, 4.3, 4.4, 4.7 (phase-field
-simulations of the ``collapse`` scene, ``cavities/collapse_figures.py``) and Figs 4.5, 4.6, 4.9
+simulations of the ``collapse`` scene, ``cavities/figures/chapter4.py``) and Figs 4.5, 4.6, 4.9
 (reduced and toy models).  The full simulation figures take hours (fig4_7: ~100 runs).
 
     python runs/chapter4.py            # default resolution, into figures/
@@ -16,9 +16,9 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from cavities.cli import _import_fipy_cleanly  # noqa: E402
+from cavities.fipy_env import import_fipy_cleanly  # noqa: E402
 
 if __name__ == "__main__":
-    _import_fipy_cleanly()
+    import_fipy_cleanly()
     from cavities import figures
     figures.chapter_main(4, out=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "figures"))

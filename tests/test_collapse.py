@@ -11,7 +11,9 @@ import fipy as fp
 from cavities import domains, models, runner, scenes
 from cavities.analysis import collapse_diagnostics as cd
 from cavities.parameters import ParameterError, from_mapping, preset
-from cavities.stepper import Stepper, StepperOptions, Tracker, default_solver
+from cavities.stepper import Stepper, StepperOptions
+from cavities.trackers import Tracker
+from cavities.solvers import default_solver
 from cavities.terms import NewtonSourceTerm
 
 

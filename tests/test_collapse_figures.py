@@ -27,8 +27,9 @@ import os
 import numpy as np
 import pytest
 
-from cavities import collapse_figures as chf
+from cavities.analysis import collapse_summary as cs
 from cavities import figures, sweep
+from cavities.figures import chapter4 as ch4
 from cavities.analysis import collapse_diagnostics as cd
 from cavities.analysis import toy
 from figure_regression import HERE, compare_nested
@@ -43,26 +44,26 @@ def test_power_law_fit_recovers_a_power_law_and_ignores_undefined_points():
     x = np.array([0.75, 1.0, 1.5, 2.0, 3.0, 4.0])
     y = 0.3 * x**1.44
     y[1] = np.nan  # a run without plateau
-    a, b = chf.power_law_fit(x, y)
+    a, b = cs.power_law_fit(x, y)
     assert a == pytest.approx(0.3, rel=1e-12) and b == pytest.approx(1.44, rel=1e-12)
-    assert all(math.isnan(v) for v in chf.power_law_fit([1.0], [2.0]))
+    assert all(math.isnan(v) for v in cs.power_law_fit([1.0], [2.0]))
 
 
 def test_toy_mapping_reproduces_the_fig4_9_settings():
     """M = 2/D and p_c^e = 0.3 chi_gs^1.44: chi_gs = 1..2 give the p_c^e = 0.3..0.8 of Fig 4.9
     (right; printed 0.3, 0.425, 0.55, 0.675, 0.8) to 0.02."""
-    pce = [chf.toy_mapping(0.5, c, 0.18, 0.5)["p_ce"] for c in (1.0, 1.25, 1.5, 1.75, 2.0)]
+    pce = [cs.toy_mapping(0.5, c, 0.18, 0.5)["p_ce"] for c in (1.0, 1.25, 1.5, 1.75, 2.0)]
     np.testing.assert_allclose(pce, [0.3, 0.425, 0.55, 0.675, 0.8], atol=0.02)
-    assert chf.toy_mapping(0.5, 1.5, 0.18, 0.5)["M"] == 4.0
+    assert cs.toy_mapping(0.5, 1.5, 0.18, 0.5)["M"] == 4.0
 
 
 def test_fig4_7_delta_star_passes_the_toy_collapse():
     """delta* lies past the toy model's delta_2 (4.19), which rises with chi_gs and D."""
     for D in (0.35, 0.5, 0.65):
-        stars = [chf.fig4_7_delta_star(D, c) for c in (0.75, 1.5, 3.0)]
+        stars = [ch4.fig4_7_delta_star(D, c) for c in (0.75, 1.5, 3.0)]
         assert np.all(np.diff(stars) >= 0) and max(stars) <= 0.85
         _, d2 = toy.simple_thresholds(2 / D, toy.plateau_stress_fit(1.5), 0.18, 0.5)
-        assert chf.fig4_7_delta_star(D, 1.5) > d2
+        assert ch4.fig4_7_delta_star(D, 1.5) > d2
 
 
 def _diag(delta, cavity, sigma, S=None, inv=math.nan, d2=math.nan):
@@ -87,10 +88,10 @@ def test_plateau_window_and_cycle_numbers_on_a_constructed_cycle():
                             np.where(down <= 0.05, 5 * down, 6 * (down - 0.2) + 0.45)])
     S = np.where((delta > 0.1) & (delta < 0.2), 0.9, np.nan)
     diag = _diag(delta, cavity, sigma, S, inv=0.1, d2=0.2)
-    mask = chf.plateau_mask(diag)
+    mask = cs.plateau_mask(diag)
     assert np.allclose(delta[mask], np.round(np.arange(0.12, 0.1801, 0.01), 10))
-    assert chf.plateau_saturation(diag) == pytest.approx(0.9)
-    cyc = chf.cycle_numbers(diag)
+    assert cs.plateau_saturation(diag) == pytest.approx(0.9)
+    cyc = cs.cycle_numbers(diag)
     assert cyc["delta_collapse"] == pytest.approx(0.2) and cyc["sigma_collapse"] == pytest.approx(0.5)
     assert cyc["delta_reform"] == pytest.approx(0.05) and cyc["Delta_g_after_reform"] == pytest.approx(0.17)
     assert cyc["sigma_reform"] == pytest.approx(6 * (0.06 - 0.2) + 0.45)
@@ -104,17 +105,17 @@ def test_branch_and_rate_differences_on_constructed_runs():
     delta = np.concatenate([up, up[::-1][1:]])
     cav = 0.18 - 0.5 * np.clip(delta - 0.1, 0, None)
     sig = np.minimum(5 * delta, 0.5)
-    same_way = chf.branch_difference(_diag(delta, cav, sig))
+    same_way = cs.branch_difference(_diag(delta, cav, sig))
     assert same_way["max_diff_cavity_size"] == pytest.approx(0, abs=1e-12)
     assert same_way["max_diff_sigma_bar"] == pytest.approx(0, abs=1e-12) and same_way["delta_turn"] == 0.2
     back = np.arange(len(delta)) > int(np.argmax(delta))
-    shifted = chf.branch_difference(_diag(delta, cav, sig + 0.01 * back))
+    shifted = cs.branch_difference(_diag(delta, cav, sig + 0.01 * back))
     assert shifted["max_diff_sigma_bar"] == pytest.approx(0.01)
     fast = _diag(up, cav[:len(up)], sig[:len(up)], inv=0.1, d2=0.3)
     slow = _diag(up, cav[:len(up)], sig[:len(up)] + 0.02 * (up > 0.1), inv=0.1, d2=0.3)
     fast.delta_1, slow.delta_1 = 0.1, 0.104
     fast.sigma_plat, slow.sigma_plat = 0.5, 0.52
-    rd = chf.rate_difference(fast, slow)
+    rd = cs.rate_difference(fast, slow)
     assert rd["max_diff_sigma_bar_plateau"] == pytest.approx(0.02) and rd["max_diff_cavity_size"] == 0
     assert rd["shift_delta_1"] == pytest.approx(0.004) and rd["shift_sigma_plat"] == pytest.approx(0.02)
 
@@ -227,7 +228,7 @@ def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypa
     if fig_id == "fig4_7":
         for part, keys in (("a", ("chi_gs", "D", "chi_gsl")), ("b", ("chi_gl", "D", "chi_gs"))):
             grid = {k: tuple(sorted({q[k] for q in ref[part]})) for k in keys}
-            monkeypatch.setitem(chf.FIG4_7, part, grid)
+            monkeypatch.setitem(ch4.FIG4_7, part, grid)
     figures.make(fig_id, str(tmp_path), quick=False, progress=False)
     got = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
     compare_nested(_without_costs(got), _without_costs(ref), REL)
@@ -269,7 +270,7 @@ def test_fig4_3_published_runs_show_the_three_regimes_and_fit_4_11(tmp_path):
     assert np.all(np.diff([q["pre_slope"] for q in over_D]) < 0)
     assert np.all(np.diff([q["delta_1"] for q in over_D]) > 0)
     over_chi = [cases[(0.5, c)] for c in (1.0, 1.25, 1.5, 1.75, 2.0)]
-    a, b = chf.power_law_fit([q["chi_gs"] for q in over_chi], [q["sigma_plat"] for q in over_chi])
+    a, b = cs.power_law_fit([q["chi_gs"] for q in over_chi], [q["sigma_plat"] for q in over_chi])
     assert a == pytest.approx(0.3, abs=0.02) and b == pytest.approx(1.44, abs=0.1)
     for q in s["cases"]:
         assert q["post_slope"] > q["pre_slope"] and q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]

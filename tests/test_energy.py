@@ -16,7 +16,9 @@ import pytest
 
 from cavities import domains, models, runner, scenes
 from cavities.parameters import preset
-from cavities.stepper import Energy, Stepper, StepperOptions, default_solver
+from cavities.stepper import Stepper, StepperOptions
+from cavities.trackers import Energy
+from cavities.solvers import default_solver
 
 
 def _smooth(x, base, amp, k=2):

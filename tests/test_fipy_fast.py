@@ -16,7 +16,7 @@ from cavities.stepper import Stepper
 def test_importing_the_package_patches_nothing():
     """Only enable() (the runner, the tests' conftest) touches FiPy: importing any science
     module, or drawing an analytic figure's module, leaves FiPy's classes alone."""
-    code = ("import cavities.models, cavities.scenes, cavities.runner, cavities.stepper, cavities.collapse_figures\n"
+    code = ("import cavities.models, cavities.scenes, cavities.runner, cavities.stepper, cavities.figures\n"
             "from fipy.variables.variable import Variable\n"
             "from cavities import fipy_fast\n"
             "assert not hasattr(Variable, '_fipy_make_value') and not fipy_fast.active()\n")

@@ -131,7 +131,7 @@ def _notes():  # numbers for the notes: python -c "import tests.test_formation a
 def test_sparse_assembly_gives_identical_sweeps(scene):
     """terms.couple(sparse=True) skips only zero blocks and builds the cell terms from numpy
     values: the sweeps are FiPy's own to round-off (the cell terms' sums run in another order)."""
-    from cavities.stepper import default_solver
+    from cavities.solvers import default_solver
     states = []
     for sparse in (False, True):
         sc, p, o, cells, _, _ = scenes.setup(scene, cells=40)

@@ -6,9 +6,9 @@ import os
 import numpy as np
 import pytest
 
-from cavities import figures, runner, scenes
+from cavities import figures, runner, scenes, sweep
 from cavities.parameters import ParameterError
-from cavities.results import _jsonable
+from cavities.results import jsonable
 
 HERE = os.path.dirname(__file__)
 
@@ -19,24 +19,24 @@ def _meta_for(case):
         case.scene, case.preset, case.set_values, case.cells, case.t_end, case.times)
     return {"scene": case.scene, "preset": case.preset or scene.preset, "cells": cells,
             "t_end": t_end, "times": list(times), "parameters": params.as_dict(),
-            "options": _jsonable(options), "status": "complete", "discretisation": scene.discretisation}
+            "options": jsonable(options), "status": "complete", "discretisation": scene.discretisation}
 
 
 def test_cache_reuses_only_runs_with_the_same_resolved_settings():
     case = figures.Case("c", "formation", {"D": 1.5}, cells=64, t_end=0.1, preset="fig3_2")
     meta = _meta_for(case)
-    assert figures._matches(meta, case)
-    assert not figures._matches(dict(meta, status="failed"), case)
+    assert sweep.settings_match(meta, case)
+    assert not sweep.settings_match(dict(meta, status="failed"), case)
     # an option the case does not set but whose value differs (e.g. a run stopped early)
-    assert not figures._matches(dict(meta, options=dict(meta["options"], stop="steady")), case)
-    assert not figures._matches(dict(meta, preset="fig3_1"), case)
-    assert not figures._matches(dict(meta, parameters=dict(meta["parameters"], D=2.0)), case)
-    assert not figures._matches(dict(meta, times=[0.0]), case)
+    assert not sweep.settings_match(dict(meta, options=dict(meta["options"], stop="steady")), case)
+    assert not sweep.settings_match(dict(meta, preset="fig3_1"), case)
+    assert not sweep.settings_match(dict(meta, parameters=dict(meta["parameters"], D=2.0)), case)
+    assert not sweep.settings_match(dict(meta, times=[0.0]), case)
     # a run of the discretisation before the gradient-flow form (no tag) is recomputed
-    assert not figures._matches({k: v for k, v in meta.items() if k != "discretisation"}, case)
+    assert not sweep.settings_match({k: v for k, v in meta.items() if k != "discretisation"}, case)
     # a run made before an option existed: its default is the old behaviour
     older = dict(meta, options={k: v for k, v in meta["options"].items() if k != "stop"})
-    assert figures._matches(older, case)
+    assert sweep.settings_match(older, case)
 
 
 def test_bad_stop_option_is_rejected_before_work():
@@ -145,7 +145,7 @@ def test_full_fig3_4_matches_published_data(tmp_path, monkeypatch):
     names = sorted(n for n in os.listdir(os.path.join(published, "data", "fig3_4"))
                    if os.path.exists(os.path.join(published, "data", "fig3_4", n, "result.json")))
     seeds = 1 + max(int(n.split("seed=")[1]) for n in names)
-    monkeypatch.setitem(figures.FIG3_4, "realisations", seeds)
+    monkeypatch.setitem(figures.chapter3.FIG3_4, "realisations", seeds)
     figures.make("fig3_4", str(tmp_path), progress=False, cases=names)
     got = json.load(open(os.path.join(tmp_path, "fig3_4.json")))
     for q, want in zip(got["rows"], ref["rows"]):

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 
 from cavities import models, physics, runner, scenes
-from cavities.figures import fig2_5_case, front_position, rms_against_sharp
-from cavities.stepper import Stepper, default_solver
+from cavities.analysis.diagnostics import front_position
+from cavities.analysis.sharp_interface import rms_against_sharp
+from cavities.figures.chapter2 import fig2_5_case
+from cavities.stepper import Stepper
+from cavities.solvers import default_solver
 
 
 def _model(scene, cells, **set_values):
@@ -109,7 +112,7 @@ def test_imbibition_front_moves_at_mass_balance_speed():
 
 def test_imbibition_gas_balance_to_round_off():
     """Total gas changes only by the advective outflow phi (Q0/phi) S_N dt at the right."""
-    from cavities.stepper import Tracker
+    from cavities.trackers import Tracker
     m, sc, o = _model("rigid-imbibition", 100)
     p = m.params
 

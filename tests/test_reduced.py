@@ -254,3 +254,20 @@ def test_quick_figure_matches_reference(fig_id, tmp_path):
     again = json.load(open(os.path.join(tmp_path, "quick", f"{fig_id}.json")))
     again.pop("used_simulation_points", None)
     assert again == summary
+
+
+def test_fig3_7_marks_the_fig3_2_runs_of_its_own_output_folder(tmp_path):
+    """Fig 3.7 draws the Fig 3.2 simulation outcomes from the fig3_2.json beside it (the same
+    --out, quick or not), never from the repository's figures/ folder; without one, plain markers."""
+    points = [dict(D=0.05, chi_gs=0.5, state="cavities"), dict(D=4.0, chi_gs=4.0, state="uniform")]
+    quick = tmp_path / "quick"
+    quick.mkdir()
+    (quick / "fig3_2.json").write_text(json.dumps({"points": points}))
+    figures.make("fig3_7", str(tmp_path), quick=True, progress=False)
+    _, meta = figures.load_data(str(quick / "data" / "fig3_7"))
+    assert meta["simulation_points"] == points
+    assert json.load(open(quick / "fig3_7.json"))["used_simulation_points"] is True
+    elsewhere = tmp_path / "elsewhere"
+    figures.make("fig3_7", str(elsewhere), quick=True, progress=False)
+    _, meta = figures.load_data(str(elsewhere / "quick" / "data" / "fig3_7"))
+    assert meta["simulation_points"] is None

@@ -10,7 +10,9 @@ import pytest
 from cavities import cli, runner, scenes
 from cavities.parameters import ParameterError
 from cavities.results import Result
-from cavities.stepper import Checkpoint, RunFailed, Stepper
+from cavities.stepper import Stepper
+from cavities.trackers import Checkpoint
+from cavities.errors import RunFailed
 
 
 def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
@@ -145,7 +147,7 @@ def test_changed_coefficient_changes_the_matrix():
     m = sc.build(sc, sc.domain(cells, o), p, o)
     m.update_old()
     m.update_coefficients()
-    from cavities.stepper import default_solver
+    from cavities.solvers import default_solver
     s1 = default_solver()
     m.equation._prepareLinearSystem(var=None, solver=s1, boundaryConditions=(), dt=1e-3)
     A1 = s1.matrix.matrix.toarray().copy()
@@ -219,7 +221,7 @@ class _PinnedAtTheEdge:
         return 0.0
 
     def check_admissible(self):
-        from cavities.models import InadmissibleState
+        from cavities.errors import InadmissibleState
         if not (0 < self.f[0] < 1):
             raise InadmissibleState("f left (0, 1)")
 

@@ -23,7 +23,7 @@ import pytest
 from cavities import runner, sweep
 from cavities.figures import Case, Figure, compute
 from cavities.parameters import ParameterError
-from cavities.stepper import RunFailed
+from cavities.errors import RunFailed
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OK = [Case(f"seed={s}", "gas-liquid", {"seed": s}, cells=50, t_end=2e-5) for s in range(3)]
@@ -325,7 +325,7 @@ def test_a_chapter_runs_its_figures_cases_on_one_shared_pool(pooled, tmp_path, m
     test_figures = {"figA": Figure("figA", 2, "a", lambda quick: OK[:2], plot=None),
                     "figB": Figure("figB", 2, "b", lambda quick: [OK[2], BAD], plot=None),
                     "figC": Figure("figC", 2, "c", lambda quick: [twin, OK[3]], plot=None)}
-    monkeypatch.setattr(figures, "FIGURES", test_figures)
+    monkeypatch.setattr(figures.pipeline, "FIGURES", test_figures)
     failed = figures.compute_together(list(test_figures), str(tmp_path), progress=False, workers=2)
     assert list(failed) == ["figB"] and isinstance(failed["figB"], RunFailed)
     _, res, _ = pooled
@@ -347,9 +347,9 @@ def test_a_chapter_runs_its_figures_cases_on_one_shared_pool(pooled, tmp_path, m
     def plot(results, png):
         open(png, "w").write(",".join(sorted(results)))
         return {"cases": sorted(results)}
-    monkeypatch.setattr(figures, "FIGURES", {k: Figure(f.id, 2, f.caption, f.cases, plot)
+    monkeypatch.setattr(figures.pipeline, "FIGURES", {k: Figure(f.id, 2, f.caption, f.cases, plot)
                                              for k, f in test_figures.items()})
-    monkeypatch.setattr(figures, "CHAPTERS", {2: tuple(test_figures)})
+    monkeypatch.setattr(figures.chapters, "CHAPTERS", {2: tuple(test_figures)})
     with pytest.raises(RunFailed, match="bad: step from t = 0"):
         figures.chapter_main(2, ["--workers", "2", "--quiet"], out=str(tmp_path))
     assert open(tmp_path / "figC.png").read() == f"{OK[3].name},{twin.name}"

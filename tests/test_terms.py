@@ -8,14 +8,14 @@ from unittest import mock
 import numpy as np
 import pytest
 
-from cavities.cli import _import_fipy_cleanly
+from cavities.fipy_env import import_fipy_cleanly
 
-_import_fipy_cleanly()
+import_fipy_cleanly()
 import fipy as fp  # noqa: E402
 from fipy.terms.faceTerm import FaceTerm  # noqa: E402
 
 from cavities import scenes  # noqa: E402
-from cavities.stepper import default_solver  # noqa: E402
+from cavities.solvers import default_solver  # noqa: E402
 from cavities.terms import CentralDifferenceConvectionTerm, DiffusionTerm, FaceDivergence  # noqa: E402
 
 

@@ -9,7 +9,8 @@ import pytest
 
 from cavities import runner, scenes
 from cavities.analysis.stability import measured_growth_rates
-from cavities.stepper import Snapshots, Stepper, _bdf2_error_weight, _quadratic_extrapolation_weights
+from cavities.stepper import Stepper, _bdf2_error_weight, _quadratic_extrapolation_weights
+from cavities.trackers import Snapshots
 
 
 def _rate_errors(order, dt, cells=100, t1=1e-3, t2=1.5e-3):

@@ -53,7 +53,7 @@ import numpy as np
 
 from .. import physics
 from ..parameters import Parameters, from_mapping
-from .diagnostics import _crossing, _runs
+from .diagnostics import crossing_between, true_runs
 
 
 @dataclass
@@ -98,7 +98,7 @@ class CollapseDiagnostics:
 def _wall_run(mask):
     """(start, n) of the run of True cells that ends at the last cell, or None."""
     n = len(mask)
-    runs = [(a, b) for a, b in _runs(mask, periodic=False) if b == n]
+    runs = [(a, b) for a, b in true_runs(mask, periodic=False) if b == n]
     return runs[0] if runs else None
 
 
@@ -112,16 +112,16 @@ def _size_at_wall(x, f, level, above, x_left):
     a, _ = run
     if a == 0:
         return float(1.0 - x_left), 0
-    return float(1.0 - _crossing(x, f, a - 1, a, level, math.inf)), a
+    return float(1.0 - crossing_between(x, f, a - 1, a, level, math.inf)), a
 
 
 def solid_free_length(x, phi_s, level, x_left):
     """Total physical length where phi_s < ``level``, every run measured between its
     interpolated crossings (from the piston ``x_left`` or to the wall x = 1 at the ends)."""
     total, n = 0.0, len(x)
-    for a, b in _runs(phi_s < level, periodic=False):
-        left = x_left if a == 0 else _crossing(x, phi_s, a - 1, a, level, math.inf)
-        right = 1.0 if b == n else _crossing(x, phi_s, b - 1, b, level, math.inf)
+    for a, b in true_runs(phi_s < level, periodic=False):
+        left = x_left if a == 0 else crossing_between(x, phi_s, a - 1, a, level, math.inf)
+        right = 1.0 if b == n else crossing_between(x, phi_s, b - 1, b, level, math.inf)
         total += right - left
     return float(total)
 

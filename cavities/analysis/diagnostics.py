@@ -22,6 +22,7 @@ from typing import Dict, List
 import numpy as np
 
 from .. import physics
+from ..parameters import Parameters
 
 
 @dataclass
@@ -55,7 +56,7 @@ class FieldDiagnostics:
         return out
 
 
-def _runs(mask, periodic):
+def true_runs(mask, periodic):
     """(start, stop) index pairs of the True runs of ``mask``; stop exclusive, may wrap."""
     n = len(mask)
     if mask.all():
@@ -69,7 +70,7 @@ def _runs(mask, periodic):
     return [((a + shift) % n, (b + shift) % n or n) for a, b in zip(starts, stops)]
 
 
-def _crossing(x, f, i, j, level, length):
+def crossing_between(x, f, i, j, level, length):
     """x where f crosses ``level`` between neighbouring cells i and j (linear
     interpolation; j may lie across the periodic seam)."""
     t = (level - f[i]) / (f[j] - f[i])
@@ -99,15 +100,15 @@ def diagnose(x, fields, p, length=1.0, periodic=True, uniform_spread=0.02, solid
     outside = ~mask
     mean_s = float(np.sum(phi_s * dx) / np.sum(dx))
     stresses = []
-    for a, b in _runs(mask, periodic):
+    for a, b in true_runs(mask, periodic):
         idx = np.arange(a, b if b > a else b + n) % n
         left, right = (idx[0] - 1) % n, (idx[-1] + 1) % n
         if not periodic and (a == 0 or b == n):  # a region touching a wall: measure from the wall
-            x_left = 0.0 if a == 0 else _crossing(x, phi_g, left, idx[0], level, length)
-            x_right = length if b == n else _crossing(x, phi_g, idx[-1], right, level, length)
+            x_left = 0.0 if a == 0 else crossing_between(x, phi_g, left, idx[0], level, length)
+            x_right = length if b == n else crossing_between(x, phi_g, idx[-1], right, level, length)
         else:
-            x_left = _crossing(x, phi_g, left, idx[0], level, length)
-            x_right = _crossing(x, phi_g, idx[-1], right, level, length)
+            x_left = crossing_between(x, phi_g, left, idx[0], level, length)
+            x_right = crossing_between(x, phi_g, idx[-1], right, level, length)
         s_min = float(phi_s[idx].min())
         kind = "cavity" if s_min < solid_free * mean_s else "pore-bubble"
         size = (x_right - x_left) % length if len(idx) < n else length
@@ -142,3 +143,43 @@ def _energies(x, phi_g, phi, d, p, length, periodic):
     out = {k: float(np.sum(v * w)) for k, v in dens.items()}
     out["total"] = sum(out.values())
     return out
+
+
+def front_position(x, S_g, level=0.5):
+    """First x where S_g rises through ``level`` (linear interpolation)."""
+    i = int(np.argmax(S_g > level))
+    if i == 0:
+        return float(x[0])
+    return float(x[i - 1] + (level - S_g[i - 1]) * (x[i] - x[i - 1]) / (S_g[i] - S_g[i - 1]))
+
+
+def cavity_size_statistics(results):
+    """Fig 3.4 data: per D, the mean cavity size of each realisation at its formation
+    moment (runs that formed cavities), and their mean and standard deviation; also the
+    half spacing L/(2 n) of the n cavities, the other reading of Delta_g."""
+    by_D = {}
+    for r in results.values():
+        D = r.meta["parameters"]["D"]
+        row = by_D.setdefault(D, dict(sizes=[], half_spacing=[], formed=0, runs=0, t_formed=[]))
+        row["runs"] += 1
+        info = r.meta.get("stop_info")
+        if r.meta["status"] == "formed" and info and info["count"]:
+            row["formed"] += 1
+            row["sizes"].append(float(np.mean(info["sizes"])))
+            row["half_spacing"].append(r.meta["domain"]["length"] / (2 * info["count"]))
+            row["t_formed"].append(float(r.meta["stop_time"]))
+    out = []
+    for D in sorted(by_D):
+        row = by_D[D]
+        stats = lambda v: (float(np.mean(v)), float(np.std(v))) if v else (float("nan"), float("nan"))
+        (m, sd), (hm, hsd) = stats(row["sizes"]), stats(row["half_spacing"])
+        out.append(dict(D=D, runs=row["runs"], formed=row["formed"], mean=m, std=sd,
+                        half_spacing_mean=hm, half_spacing_std=hsd, t_formed=stats(row["t_formed"])[0]))
+    return out
+
+
+def diagnose_final(r):
+    """:func:`diagnose` of the last snapshot of a three-phase :class:`~cavities.results.Result`."""
+    p = Parameters(**r.meta["parameters"])
+    return diagnose(r.x, {k: r[k][-1] for k in ("phi_g", "phi", "d", "sigma")}, p,
+                                length=r.meta["domain"]["length"])

@@ -24,6 +24,7 @@ import numpy as np
 from scipy import integrate, optimize
 
 from .. import physics
+from ..parameters import Parameters
 
 
 def _dsigma_dphi(phi, p):
@@ -101,3 +102,15 @@ def solve(p):
     phi1 = optimize.brentq(g, lo, p.phi0 - 1e-15, xtol=1e-15)
     delta = float(I2(phi1, p)) / (p.Q0 * p.D)
     return SharpSolution(delta=delta, phi_right=float(phi1), params=p)
+
+
+def rms_against_sharp(result):
+    """Volume-weighted RMS of phi(x) - phi_sharp(x) over the domain at the final time of a
+    liquid-solid :class:`~cavities.results.Result` (Fig 2.5), and the sharp-interface solution."""
+    p = Parameters(**result.meta["parameters"])
+    sharp = solve(p)
+    x = result.x
+    faces = np.concatenate([[0.0], (x[:-1] + x[1:]) / 2, [result.meta["domain"]["length"]]])
+    dx = np.diff(faces)
+    err = result["phi"][-1] - sharp.porosity(x)
+    return float(np.sqrt(np.sum(dx * err**2) / np.sum(dx))), sharp

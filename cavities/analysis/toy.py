@@ -500,3 +500,40 @@ def experimental_groups(r_b, M=EXPERIMENT["M"], tau=EXPERIMENT["tau"], gamma_gl=
     p0 = 2.0 * gamma_gl * cos_theta * rb_over_rp / r_b
     return {"p_ce0": p0, "C": p0 / p_atm, "J": C_F * K_J * L / r_t,
             "omega_c": clogging_number(M, p0, tau), "M": M}
+
+
+#: all liquid expelled at delta = phi0 (1 - Delta_g0) = 0.4 (Fig 4.9)
+DELTA_MAX = 0.4
+
+
+def delta_grid(quick):
+    """The piston positions [0, DELTA_MAX] of the toy-model figures: steps 2.5e-3 (quick) or
+    5e-4, both containing the sample points of the summaries."""
+    return np.linspace(0.0, DELTA_MAX, 161 if quick else 801)
+
+
+def sample_at(delta, y, at):
+    """y at the grid point delta == at (the grids contain the sample points exactly)."""
+    i = int(np.argmin(np.abs(delta - at)))
+    v = float(y[i])
+    return v if np.isfinite(v) else None
+
+
+def extended_sweep(delta, base, name, values):
+    """Extended-model solutions on ``delta`` for ``values`` of the setting ``name`` (the others
+    from ``base``), with their thresholds (delta_1, delta_2, p_entry); stacked arrays."""
+    rows = {k: [] for k in ("Delta_g", "p_c", "p_ce", "sigma_bar", "branch")}
+    d1, d2, pe = [], [], []
+    for v in values:
+        s = settings_from(dict(base, **{name: v}))
+        sol = extended_response(delta, s)
+        for k in rows:
+            rows[k].append(sol[k])
+        th = extended_thresholds(s)
+        d1.append(np.nan if th is None else th[0])
+        d2.append(np.nan if th is None else th[1])
+        pe.append(np.nan if th is None else th[2])
+    out = {k: np.array(v) for k, v in rows.items()}
+    out.update(delta_1=np.array(d1), delta_2=np.array(d2), p_entry=np.array(pe),
+               values=np.asarray(values, dtype=float))
+    return out

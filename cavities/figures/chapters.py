@@ -1,0 +1,65 @@
+"""``runs/chapterN.py``: the computed figures of each chapter and the command line that makes them."""
+from __future__ import annotations
+
+import os
+import sys
+
+from . import pipeline
+from .pipeline import AnalyticFigure, compute_together, make
+
+
+
+#: the computed figures of each chapter, in the order ``runs/chapterN.py`` makes them
+CHAPTERS = {
+    2: ("fig2_2", "fig2_4", "fig2_5", "fig2_6"),
+    3: ("fig3_1", "fig3_2", "fig3_3", "fig3_4", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
+    4: ("fig4_2", "fig4_3", "fig4_4", "fig4_5", "fig4_6", "fig4_7", "fig4_9"),
+    5: ("fig5_6", "fig5_7", "fig5_8", "fig5_9"),
+}
+
+
+def chapter_main(chapter, argv=None, out="figures"):
+    """The body of ``runs/chapterN.py``: make each figure of the chapter
+    (``--quick``, ``--out``, ``--quiet``, ``--only``, ``--cases``, ``--workers``)."""
+    import argparse
+    import time
+    fig_ids = CHAPTERS[chapter]
+    ap = argparse.ArgumentParser(
+        description=f"Regenerate the computed figures of thesis Chapter {chapter}: {', '.join(fig_ids)}.")
+    ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
+    ap.add_argument("--out", default=out)
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--only", nargs="*", metavar="ID", help="only these figures")
+    ap.add_argument("--cases", nargs="+", metavar="PATTERN",
+                    help="only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
+                         "the figure is plotted from all its cases on disk")
+    ap.add_argument("--workers", type=int, metavar="N",
+                    help="processes for the simulation sweeps (default: one per core)")
+    args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        ap.error(f"--workers {args.workers}: allowed range is a whole number >= 1")
+    for fig_id in args.only or fig_ids:
+        if fig_id not in fig_ids:
+            ap.error(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
+    if args.cases and len(args.only or ()) != 1:
+        ap.error("--cases needs exactly one figure in --only")
+    total = time.perf_counter()
+    chosen = args.only or fig_ids
+    failed = {}
+    if not args.cases and sum(not isinstance(pipeline.FIGURES[i], AnalyticFigure) for i in chosen) > 1:
+        # all the figures' runs first, on one pool; then each figure is plotted from the cache
+        failed = compute_together(chosen, args.out, quick=args.quick, progress=not args.quiet,
+                                  workers=args.workers)
+        print(f"runs of {', '.join(i for i in chosen if not isinstance(pipeline.FIGURES[i], AnalyticFigure))}: "
+              f"{time.perf_counter() - total:.1f} s", flush=True)
+    for fig_id in chosen:
+        if fig_id in failed:
+            print(f"{fig_id}: not plotted: {failed[fig_id]}", file=sys.stderr, flush=True)
+            continue
+        t0 = time.perf_counter()
+        png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases,
+                   workers=args.workers)
+        print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    print(f"total {time.perf_counter() - total:.1f} s", flush=True)
+    if failed:
+        raise next(iter(failed.values()))

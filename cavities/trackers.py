@@ -1,0 +1,236 @@
+"""Trackers: small objects with one job each (in the manner of py-pde) that see a run after
+every accepted step of :class:`cavities.stepper.Stepper`: snapshots at requested times
+(:class:`Snapshots`), the energy and its balance (:class:`Energy`), a progress line
+(:class:`Progress`), steady-state detection (:class:`SteadyState`) and checkpoints
+(:class:`Checkpoint`).  ``cavities.runner`` adds the autosave."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from .parameters import POSITIVE, check
+from .results import SERIES
+
+class Tracker:
+    def start(self, stepper):
+        pass
+
+    def next_time(self, stepper):
+        """The next time the run must land on exactly (inf if none)."""
+        return math.inf
+
+    def after_step(self, stepper, info) -> bool:
+        """Return True to stop the run."""
+        return False
+
+    def finish(self, stepper):
+        pass
+
+
+class Snapshots(Tracker):
+    """Record the model's output fields at the requested times (t = start included)."""
+
+    def __init__(self, times):
+        self.times = sorted(float(t) for t in times)
+        self.t: List[float] = []
+        self.fields: Dict[str, List[np.ndarray]] = {}
+        self.totals: List[Dict[str, float]] = []
+
+    def record(self, stepper):
+        self.t.append(stepper.t)
+        for k, v in stepper.model.fields().items():
+            self.fields.setdefault(k, []).append(np.array(v))
+        self.totals.append(stepper.model.totals())
+
+    def _due(self, stepper):
+        """Requested times not yet recorded that the run has reached."""
+        return [t for t in self.times[len(self.t):] if t <= stepper.t * (1 + 1e-12) + 1e-300]
+
+    def start(self, stepper):
+        if self._due(stepper):
+            self.record(stepper)
+
+    def next_time(self, stepper):
+        rest = self.times[len(self.t):]
+        return rest[0] if rest else math.inf
+
+    def after_step(self, stepper, info):
+        if self._due(stepper):
+            self.record(stepper)
+        return False
+
+
+class Energy(Tracker):
+    """The model's discrete free energy (``model.energy()``) at the start and after every
+    accepted step: the record of the energy law (a gradient flow's energy never rises), with
+    the two rates of the energy balance dF/dt = -dissipation + boundary power
+    (``model.dissipation()``, ``model.boundary_power()``) at the same states, so that a run
+    with imposed fluxes or a moving wall can be checked against the work done on it."""
+
+    #: result.npz / checkpoint names of the series, in the order of :meth:`series`
+    NAMES = SERIES
+
+    def __init__(self):
+        self.t: List[float] = []
+        self.energy: List[float] = []
+        self.dissipation: List[float] = []
+        self.power: List[float] = []
+
+    def record(self, stepper):
+        m = stepper.model
+        self.t.append(stepper.t)
+        self.energy.append(float(m.energy()))
+        self.dissipation.append(float(m.dissipation()))
+        self.power.append(float(m.boundary_power()))
+
+    def series(self) -> Dict[str, np.ndarray]:
+        return {name: np.array(v) for name, v in zip(self.NAMES, (self.t, self.energy, self.dissipation, self.power))}
+
+    def restore(self, data):
+        """Continue the record held in ``data`` (a checkpoint's arrays); rates missing from an
+        older checkpoint are NaN."""
+        self.t, self.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
+        nan = [float("nan")] * len(self.t)
+        self.dissipation = [float(v) for v in data["energy_dissipation"]] if "energy_dissipation" in data else nan
+        self.power = [float(v) for v in data["energy_power"]] if "energy_power" in data else list(nan)
+
+    def start(self, stepper):
+        if not self.t or self.t[-1] < stepper.t:
+            self.record(stepper)
+
+    def after_step(self, stepper, info):
+        self.record(stepper)
+        return False
+
+
+class Progress(Tracker):
+    """A progress line on stderr every ``interval`` seconds of wall time (with the free
+    energy when an :class:`Energy` tracker is given)."""
+
+    def __init__(self, t_end, interval=2.0, stream=None, label="", energy: Optional[Energy] = None):
+        self.t_end, self.interval, self.label, self.energy = t_end, interval, label, energy
+        self.stream = stream or sys.stderr
+        self._tty = getattr(self.stream, "isatty", lambda: False)()
+        if not self._tty:
+            self.interval = max(interval, 15.0)
+        self._last = 0.0
+        self._t0 = 0.0
+
+    def start(self, stepper):
+        self._t0 = self._last = time.perf_counter()
+
+    def _line(self, stepper, end="\r"):
+        frac = min(1.0, stepper.t / self.t_end) if self.t_end > 0 else 1.0
+        bar = "#" * int(30 * frac)
+        s = stepper.stats
+        self.stream.write(f"{self.label}[{bar:<30}] t={stepper.t:.4g}/{self.t_end:.4g} "
+                          f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} "
+                          f"rejected={s.rejected}{self._energy()} {time.perf_counter() - self._t0:.1f}s{end}")
+        self.stream.flush()
+
+    def _energy(self):
+        return f" F={self.energy.energy[-1]:.7g}" if self.energy is not None and self.energy.energy else ""
+
+    def after_step(self, stepper, info):
+        now = time.perf_counter()
+        if now - self._last >= self.interval:
+            self._last = now
+            self._line(stepper, end="\r" if self._tty else "\n")
+        return False
+
+    def finish(self, stepper):
+        self._line(stepper, end="\n")
+
+
+class SteadyState(Tracker):
+    """Stop when max |d(evolved)/dt| < ``rate_tol`` over ``patience`` successive steps."""
+
+    status = "steady"
+
+    def __init__(self, rate_tol=1e-6, patience=5):
+        check("rate_tol", rate_tol, POSITIVE)
+        self.rate_tol, self.patience = rate_tol, patience
+        self.count = 0
+        self.reached: Optional[float] = None
+        self._prev = None
+
+    def start(self, stepper):
+        self._prev = stepper.model.evolved_values()
+
+    def after_step(self, stepper, info):
+        new = stepper.model.evolved_values()
+        rate = max(float(np.max(np.abs(new[k] - self._prev[k]))) for k in new) / info.dt
+        self._prev = new
+        self.count = self.count + 1 if rate < self.rate_tol else 0
+        self.last_rate = rate
+        if self.count >= self.patience:
+            self.reached = stepper.t
+            return True
+        return False
+
+
+class Checkpoint(Tracker):
+    """Save the model state, t and dt (and the predictor's last step) to ``path`` every
+    ``every`` seconds, with the snapshots recorded so far when ``snapshots`` is given, so that
+    a resumed run's result holds the whole record."""
+
+    def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None,
+                 energy: Optional[Energy] = None):
+        self.path, self.every, self.snapshots, self.energy = path, every, snapshots, energy
+        self._last = 0.0
+
+    def start(self, stepper):
+        self._last = time.perf_counter()
+
+    def save(self, stepper):
+        state = {f"state_{k}": v for k, v in stepper.model.get_state().items()}
+        if stepper.predictor_history() is not None:  # the predictor's last step, so a resume is exact
+            prev, prev_dt = stepper.predictor_history()
+            state.update({f"prev_{k}": v for k, v in prev.items()}, prev_dt=prev_dt)
+        snaps = self.snapshots
+        if snaps is not None:
+            state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
+                         **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
+        if self.energy is not None:
+            state.update(self.energy.series())
+        tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
+        np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
+        os.replace(tmp, self.path)
+
+    def after_step(self, stepper, info):
+        if time.perf_counter() - self._last >= self.every:
+            self._last = time.perf_counter()
+            self.save(stepper)
+        return False
+
+    def finish(self, stepper):
+        self.save(stepper)
+
+    @staticmethod
+    def load(path, stepper, snapshots: Optional["Snapshots"] = None, energy: Optional[Energy] = None):
+        """Restore ``stepper`` (and ``snapshots`` and ``energy``, if the checkpoint holds them;
+        returns whether it held the snapshots) from ``path``."""
+        data = np.load(path)
+        if energy is not None and "energy_t" in data.files:
+            energy.restore({k: data[k] for k in Energy.NAMES if k in data.files})
+        state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
+        stepper.model.set_state(state)
+        stepper.t = float(data["t"])
+        stepper.dt = float(data["dt"])
+        stepper.model.set_time(stepper.t)
+        if "prev_dt" in data.files:
+            prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
+            stepper.restore_predictor_history((prev, float(data["prev_dt"])))
+        if snapshots is None or "snap_t" not in data.files:
+            return False
+        snapshots.t = [float(t) for t in data["snap_t"]]
+        snapshots.totals = json.loads(str(data["snap_totals"]))
+        snapshots.fields = {k[len("snap_"):]: list(data[k]) for k in data.files
+                            if k.startswith("snap_") and k not in ("snap_t", "snap_totals")}
+        return True
