@@ -136,13 +136,16 @@ class Stepper:
         self._error_shrink = options.shrink
 
     def predictor_history(self):
-        """(state, dt) of the last accepted step, or None: what a checkpoint keeps so that a
-        resumed run predicts its first step as the uninterrupted run does."""
-        return self._previous
+        """What the next step takes from the accepted steps before it: ``previous`` and
+        ``previous2``, the (state, dt) of the last two (or None), and ``nonsmooth``, whether the
+        last crossed a switch.  A checkpoint keeps them, so that a resumed run (BDF2 included)
+        continues as the uninterrupted one."""
+        return {"previous": self._previous, "previous2": self._previous2, "nonsmooth": self._nonsmooth}
 
-    def restore_predictor_history(self, previous):
+    def restore_predictor_history(self, history):
         """Set what :meth:`predictor_history` returned (from a checkpoint)."""
-        self._previous = previous
+        self._previous, self._previous2 = history.get("previous"), history.get("previous2")
+        self._nonsmooth = bool(history.get("nonsmooth", False))
 
     def _predict(self, dt):
         """Linear extrapolation of the last step (the first Newton iterate); returns it."""

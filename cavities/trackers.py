@@ -190,9 +190,12 @@ class Checkpoint(Tracker):
 
     def save(self, stepper):
         state = {f"state_{k}": v for k, v in stepper.model.get_state().items()}
-        if stepper.predictor_history() is not None:  # the predictor's last step, so a resume is exact
-            prev, prev_dt = stepper.predictor_history()
-            state.update({f"prev_{k}": v for k, v in prev.items()}, prev_dt=prev_dt)
+        history = stepper.predictor_history()  # the last two steps, so that a resume is exact
+        for key, prefix in (("previous", "prev"), ("previous2", "prev2")):
+            if history[key] is not None:
+                prev, prev_dt = history[key]
+                state.update({f"{prefix}_{k}": v for k, v in prev.items()}, **{f"{prefix}_dt": prev_dt})
+        state["nonsmooth"] = history["nonsmooth"]
         snaps = self.snapshots
         if snaps is not None:
             state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
@@ -224,9 +227,13 @@ class Checkpoint(Tracker):
         stepper.t = float(data["t"])
         stepper.dt = float(data["dt"])
         stepper.model.set_time(stepper.t)
-        if "prev_dt" in data.files:
-            prev = {k[len("prev_"):]: data[k] for k in data.files if k.startswith("prev_") and k != "prev_dt"}
-            stepper.restore_predictor_history((prev, float(data["prev_dt"])))
+        history = {"nonsmooth": bool(data["nonsmooth"]) if "nonsmooth" in data.files else False}
+        for key, prefix in (("previous", "prev"), ("previous2", "prev2")):
+            if f"{prefix}_dt" in data.files:
+                prev = {k[len(prefix) + 1:]: data[k] for k in data.files
+                        if k.startswith(prefix + "_") and k != f"{prefix}_dt"}
+                history[key] = (prev, float(data[f"{prefix}_dt"]))
+        stepper.restore_predictor_history(history)
         if snapshots is None or "snap_t" not in data.files:
             return False
         snapshots.t = [float(t) for t in data["snap_t"]]

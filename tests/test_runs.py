@@ -123,6 +123,29 @@ def test_checkpoint_resume_continues_the_same_trajectory(tmp_path):
     np.testing.assert_allclose(again.S.value, straight.S.value, rtol=0, atol=1e-12)
 
 
+def test_a_bdf2_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_path):
+    """BDF2 reads the last two accepted steps: the checkpoint keeps both (and whether the last
+    crossed a switch), so the resumed run takes the same steps to the same state, bit for bit
+    (before 2026-12-18 it kept one: 79 steps instead of 74 and a difference of 1.3e-3)."""
+    ck = str(tmp_path / "ck.npz")
+    sc, p, o, cells, _, _ = scenes.setup("gas-liquid", cells=64,
+                                         set_values={"Gamma": 1e-3, "time_order": 2, "time_rtol": 0.01})
+    fresh = lambda: sc.build(sc, sc.domain(cells, o), p, o)
+    straight = fresh()
+    st0 = Stepper(straight, sc.stepper_options(o))
+    st0.run(1e-4)
+    st0.run(2e-4)
+    st1 = Stepper(fresh(), sc.stepper_options(o))
+    st1.run(1e-4, [Checkpoint(ck)])
+    again = fresh()
+    st2 = Stepper(again, sc.stepper_options(o))
+    Checkpoint.load(ck, st2)
+    st2.run(2e-4)
+    assert st0.stats.first_order_steps < st0.stats.steps  # BDF2 steps were taken
+    assert st1.stats.steps + st2.stats.steps == st0.stats.steps
+    np.testing.assert_array_equal(np.asarray(again.phi_g.value), np.asarray(straight.phi_g.value))
+
+
 def test_an_interrupted_run_resumed_from_its_checkpoint_has_the_whole_record(tmp_path, monkeypatch):
     """Ctrl-C, then `--resume`: the result holds every snapshot (those before the interrupt
     come from the checkpoint) and equals an uninterrupted run's."""
