@@ -273,14 +273,30 @@ def _mu_equation(mu, homogeneous, capillary):
     return fp.ImplicitSourceTerm(coeff=1.0, var=mu) == rhs + capillary
 
 
-def require_1d_mechanics(domain, model):
-    """The mechanics of the models with a solid (the uniaxial stress sigma'_xx(J), the force
-    balance with K_xx, the Lagrangian d_XX of (2.38)) are 1D closures: on a mesh of another
-    dimension they would be silently wrong, so building such a model there stops at once."""
-    if domain.dim != 1:
-        raise ParameterError(f"{model} on a {domain.dim}D mesh: its mechanics (uniaxial sigma'_xx(J), "
-                             "the Lagrangian damage gradient) are 1D only; allowed: a 1D domain (the "
-                             "solid-free scenes gas-liquid and rigid-imbibition run on any mesh)")
+class UniaxialMechanics:
+    """The solid mechanics of the models with a solid, as one replaceable part: the thesis's 1D
+    closures, the uniaxial effective stress sigma'_xx(J) (:func:`~cavities.physics.effective_stress`;
+    its energy is part of :func:`~cavities.physics.bulk_energy`, the one home of the energy) and
+    the damage equation (2.38) with the Lagrangian d_XX = J d/dx(J dd/dx)
+    (:class:`DamageEquation`).  On a mesh of another dimension these would be silently wrong,
+    so :meth:`require` stops the model's construction there.  A 2D mechanics (a displacement
+    solve) is another class with these methods, passed as ``mechanics=`` to the models."""
+
+    name = "uniaxial"
+    dims = (1,)
+
+    def require(self, domain, model):
+        if domain.dim not in self.dims:
+            raise ParameterError(f"{model} on a {domain.dim}D mesh: its mechanics (uniaxial sigma'_xx(J), "
+                                 "the Lagrangian damage gradient) are 1D only; allowed: a 1D domain (the "
+                                 "solid-free scenes gas-liquid and rigid-imbibition run on any mesh)")
+
+    def damage_equation(self, model, phi, d):
+        return DamageEquation(model, phi, d)
+
+    def stress(self, phi, d, params):
+        """sigma'_xx of the porosity and damage (the ``sigma`` field of a run)."""
+        return physics.effective_stress(phi, d, params)
 
 
 class DamageEquation:
@@ -379,8 +395,9 @@ class LiquidSolidModel(Model):
     fractions = ("phi",)
     rate_limited = ("phi",)  # d follows phi instantly (elliptic (2.38)): any tension damages
 
-    def __init__(self, domain, params, options, phi_init, d_init=None):
-        require_1d_mechanics(domain, "LiquidSolidModel")
+    def __init__(self, domain, params, options, phi_init, d_init=None, mechanics=None):
+        self.mechanics = mechanics or UniaxialMechanics()
+        self.mechanics.require(domain, "LiquidSolidModel")
         super().__init__(domain, params, options)
         p = params
         self.mixing = float(options.get("mixing", 1.0))
@@ -393,7 +410,7 @@ class LiquidSolidModel(Model):
         self._newton_coefficients({"mu_p": ("phi", "d")})
         self.gradient_energy = GradientEnergy(self.mesh, p, {("phi", "phi"): p.Gamma2}, damage=True)
         laplacian = self.gradient_energy.laplacian_terms({"phi": phi}, {"phi": mu})[mu]
-        self.damage = DamageEquation(self, phi, d)
+        self.damage = self.mechanics.damage_equation(self, phi, d)
 
         Q0 = p.Q0
         # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
@@ -430,7 +447,7 @@ class LiquidSolidModel(Model):
 
     def fields(self):
         phi, d = np.array(self.phi.value), np.array(self.d.value)
-        return {"phi": phi, "d": d, "sigma": physics.effective_stress(phi, d, self.params)}
+        return {"phi": phi, "d": d, "sigma": self.mechanics.stress(phi, d, self.params)}
 
     def totals(self):
         return {"solid": self.domain.integrate(1.0 - np.asarray(self.phi.value))}
@@ -636,8 +653,9 @@ class ThreePhaseModel(Model):
     rate_limited = ("phi_g", "phi")
     bounded = ("d",)
 
-    def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None):
-        require_1d_mechanics(domain, "ThreePhaseModel")
+    def __init__(self, domain, params, options, phi_g_init, phi_init, d_init=None, mechanics=None):
+        self.mechanics = mechanics or UniaxialMechanics()
+        self.mechanics.require(domain, "ThreePhaseModel")
         super().__init__(domain, params, options)
         p = params
         self.mapped = bool(domain.mapped)
@@ -673,7 +691,7 @@ class ThreePhaseModel(Model):
                 rhs = rhs + self._piston_terms(var)
             terms.append(self.transient(var) == rhs)
         potentials = [self._potential_equation(name, laplacians[mu]) for name, mu in (("mu_x", mu_x), ("mu_p", mu_p))]
-        self.damage = DamageEquation(self, phi, d)
+        self.damage = self.mechanics.damage_equation(self, phi, d)
         self.equation = couple(terms[0], terms[1], potentials[0], potentials[1], self.damage.equation,
                                variables=(phi_g, phi, mu_x, mu_p, d),
                                sparse=self.options.get("sparse_assembly", True))
@@ -787,7 +805,7 @@ class ThreePhaseModel(Model):
 
     def fields(self):
         a, b, d = (np.array(v.value) for v in (self.phi_g, self.phi, self.d))
-        return {"phi_g": a, "phi": b, "d": d, "sigma": physics.effective_stress(b, d, self.params)}
+        return {"phi_g": a, "phi": b, "d": d, "sigma": self.mechanics.stress(b, d, self.params)}
 
     def totals(self):
         """Gas and solid in the physical domain (L* times the mapped integrals); on a

@@ -159,3 +159,23 @@ def test_a_model_with_1d_mechanics_refuses_a_2d_mesh(kind):
             models.ThreePhaseModel(dom, p, o, 0.3 * phi, phi)
         else:
             models.LiquidSolidModel(dom, p, o, phi)
+
+
+def test_the_mechanics_is_a_part_the_models_take():
+    """ThreePhaseModel and LiquidSolidModel use the mechanics they are given (default the
+    uniaxial one) for the stress they report and for the mesh check."""
+    from cavities.domains import Bounded1D, Periodic2D
+    from cavities.parameters import ParameterError
+
+    class Marked(models.UniaxialMechanics):
+        name, dims = "marked", (1, 3)
+
+        def stress(self, phi, d, params):
+            return np.full_like(phi, 7.0)
+
+    _, p, o, *_ = scenes.setup("liquid-solid", cells=16)
+    m = models.LiquidSolidModel(Bounded1D(16), p, o, np.full(16, p.phi0), mechanics=Marked())
+    assert m.mechanics.name == "marked" and np.all(m.fields()["sigma"] == 7.0)
+    assert models.LiquidSolidModel(Bounded1D(16), p, o, np.full(16, p.phi0)).mechanics.name == "uniaxial"
+    with pytest.raises(ParameterError, match="on a 2D mesh"):
+        models.LiquidSolidModel(Periodic2D(8), p, o, np.full(64, p.phi0), mechanics=Marked())
