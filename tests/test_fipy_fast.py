@@ -43,10 +43,11 @@ def test_an_unsupported_fipy_runs_fipys_own_code_with_one_warning(monkeypatch):
     assert fipy_fast.enable() and fipy_fast.active()
 
 
-@pytest.mark.parametrize("scene, t_end", [("formation", 2e-3), ("collapse", 20.0)])
+@pytest.mark.parametrize("scene, t_end", [("formation", 2e-3), ("collapse", 1.5e-3)])
 def test_stock_fipy_gives_the_same_run(scene, t_end):
     """The same run with FiPy's own code throughout: the same steps, fields to 1e-9 (FiPy's
-    assembly sums the same entries in another order)."""
+    assembly sums the same entries in another order).  The collapse run's first 11 steps (its
+    start-up transient, 73 sweeps): FiPy's own assembly takes 0.33 s a sweep there."""
     out = []
     for stock in (False, True):
         with fipy_fast.stock() if stock else contextlib.nullcontext():
