@@ -27,6 +27,7 @@ import numpy as np
 from cavities import fipy_fast, scenes
 from cavities.stepper import Stepper
 from cavities.trackers import Snapshots
+
 CASES = {
     "rigid-imbibition": ("rigid-imbibition", "S_g", 0.0, 0.1, 1e-3, None, None),
     "liquid-solid": ("liquid-solid", "phi", 0.0, 0.2, 4e-3, None, None),

@@ -52,6 +52,22 @@ def _times(text):
         raise ParameterError(f"--times expects comma-separated numbers, got {text!r}") from None
 
 
+def _cells(text):
+    """``--cells``: N (a 1D mesh) or NXxNY (a 2D grid of NX by NY square cells)."""
+    if text is None:
+        return None
+    parts = text.lower().split("x")
+    try:
+        values = [int(p) for p in parts]
+    except ValueError:
+        raise ParameterError(f"--cells expects N or NXxNY (whole numbers), got {text!r}") from None
+    if len(values) == 1:
+        return values[0]
+    if len(values) == 2:
+        return tuple(values)
+    raise ParameterError(f"--cells expects N or NXxNY (whole numbers), got {text!r}")
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="cavities", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -60,11 +76,13 @@ def build_parser():
     r.add_argument("scene")
     r.add_argument("--preset")
     r.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
-    r.add_argument("--cells", type=int)
+    r.add_argument("--cells", metavar="N|NXxNY", help="resolution: N cells (1D) or NXxNY (a 2D grid, "
+                   "for the scenes that run in 2D: cavities list)")
     r.add_argument("--t-end", type=float)
     r.add_argument("--times")
     r.add_argument("--out", default="run")
     r.add_argument("--format", choices=("npz", "xdmf"), default="npz")
+    r.add_argument("--solver", help="linear solver: lu (the 1D default) or lu-symmetric (the 2D default)")
     r.add_argument("--precision", choices=("double", "single"), default="double",
                    help="storage precision of the fields in result.npz (single: float32)")
     r.add_argument("--checkpoint", help="checkpoint file (.npz) written during the run")
@@ -131,7 +149,7 @@ def _list():
     print("scenes:")
     for s in scenes.SCENES.values():
         print(f"  {s.name:18s} {s.description}  [{s.equations}; preset {s.preset}; cells {s.cells}; "
-              f"t_end {s.t_end:g}]")
+              f"t_end {s.t_end:g}; {' or '.join(f'{d}D' for d in s.dims)}]")
         for k, o in s.options.items():
             print(f"      {k:16s} default {o.default!r:8}  range {o.allowed if o.allowed else 'any'}  {o.doc}")
     print("parameters (--set NAME=VALUE; Gamma sets Gamma1 = Gamma2 = Gamma3):")
@@ -162,9 +180,9 @@ def main(argv=None):
         elif args.command == "run":
             from . import runner
             res = runner.run(args.scene, preset=args.preset, set_values=_set_pairs(args.set),
-                             cells=args.cells, t_end=args.t_end, times=_times(args.times),
+                             cells=_cells(args.cells), t_end=args.t_end, times=_times(args.times),
                              out=args.out, fmt=args.format, precision=args.precision, progress=not args.quiet,
-                             checkpoint=args.checkpoint, resume=args.resume)
+                             checkpoint=args.checkpoint, resume=args.resume, solver=args.solver)
             m = res.meta
             print(json.dumps({"out": args.out, "status": m["status"], "t_reached": m["t_reached"],
                               "wall_time": round(m["wall_time"], 3), **m["stats"]}))

@@ -9,8 +9,8 @@ of the mesh.  What a model needs beyond the mesh is:
 * :meth:`Domain.boundary_weights`: per-cell weights that turn a prescribed
   normal flux through one side into a cell source (a finite-volume divergence).
 
-Periodic and bounded 1D domains are here; ``Grid2D``/``PeriodicGrid2D`` domains
-take the same interface.  The piston-mapped domain of thesis §4.1.1
+Periodic and bounded domains in 1D and on 2D grids (:func:`periodic`, :func:`bounded`
+choose by the cell count: N or (nx, ny)) take the same interface.  The piston-mapped domain of thesis §4.1.1
 (:class:`PistonMapped1D`) extends :class:`Bounded1D` with a time-dependent map
 x = delta(t) + (1 - delta(t)) x* of a fixed mesh x* in [0, 1]; a model asks any
 domain for its :meth:`Domain.map_factors` each step (a fixed domain answers
@@ -50,13 +50,27 @@ class Domain:
     def ncells(self):
         return self.mesh.numberOfCells
 
+    @property
+    def centres(self):
+        """Cell centres: (N,) x coordinates in 1D, (N, dim) otherwise (``result.npz``'s ``x``)."""
+        c = np.asarray(self.mesh.cellCenters, float)
+        return c[0].copy() if self.dim == 1 else c.T.copy()
+
+    def output_mesh(self):
+        """The mesh whose vertices and cell-vertex lists draw and export the cells."""
+        return self.mesh
+
     def geometry(self, times):
         """The arrays of ``result.npz`` that place the cells (``times``: the snapshot times):
-        ``volume`` (N,) and, on a mesh of dimension > 1, ``centres`` (N, dim); ``x`` itself
-        stays the x coordinates (N,)."""
+        ``volume`` (N,) and, on a mesh of dimension > 1, its ``vertices`` (V, dim) and
+        ``cell_vertices`` (N, k: each cell's vertex indices in order, -1 padding), which
+        ParaView and the plots draw the cells from."""
         out = {"volume": np.asarray(self.mesh.cellVolumes, float).copy()}
         if self.dim > 1:
-            out["centres"] = np.asarray(self.mesh.cellCenters, float).T.copy()
+            mesh = self.output_mesh()
+            out["vertices"] = np.asarray(mesh.vertexCoords, float).T.copy()
+            ids = mesh._orderedCellVertexIDs
+            out["cell_vertices"] = np.ma.filled(np.ma.asarray(ids), -1).T.astype(np.int64)
         return out
 
     @property
@@ -146,29 +160,79 @@ class Bounded1D(Domain):
         return dict(super().describe(), refine=self.refine)
 
 
-class Periodic2D(Domain):
-    """A doubly periodic rectangle; flow direction x.  For scenes without 1D-only terms."""
+def grid_shape(cells):
+    """(nx, ny) of a 2D cell count: a pair of whole numbers, nx in [8, 10^5], ny in [1, 10^5]."""
+    if isinstance(cells, (int, np.integer)) and not isinstance(cells, bool):
+        cells = (int(cells), int(cells))
+    if not (isinstance(cells, (tuple, list)) and len(cells) == 2):
+        raise ParameterError(f"cells = {cells!r} is not allowed on a 2D grid; allowed: (nx, ny), "
+                             "nx in [8, 100000], ny in [1, 100000] (command line: NXxNY)")
+    check("cells (nx)", cells[0], Range(8, 10**5, integer=True))
+    check("cells (ny)", cells[1], Range(1, 10**5, integer=True))
+    return int(cells[0]), int(cells[1])
+
+
+class Grid2DDomain(Domain):
+    """A rectangle [0, L] x [0, ny L/nx] of square cells (``cells`` = (nx, ny), or one number
+    for a square); flow direction x."""
+
+    def __init__(self, mesh, length, shape):
+        super().__init__(mesh, length)
+        self.shape = shape
+
+    @property
+    def width(self):
+        return self.length * self.shape[1] / self.shape[0]
+
+    def output_mesh(self):
+        """The plain (non-periodic) grid with this one's cells in the same order: its vertices
+        and cell-vertex lists draw and export the cells (a periodic grid's wrap across the domain)."""
+        nx, ny = self.shape
+        dx = self.length / nx
+        return fp.Grid2D(nx=nx, ny=ny, dx=dx, dy=dx)
+
+    def describe(self):
+        return dict(super().describe(), shape=list(self.shape), width=self.width)
+
+
+class Periodic2D(Grid2DDomain):
+    """A doubly periodic rectangle (the 2D version of :class:`Periodic1D`)."""
 
     kind = "periodic-2d"
     periodic = True
 
-    def __init__(self, cells, length=1.0, aspect=1.0):
-        check("cells", cells, Range(8, 10**5, integer=True))
-        ny = max(1, int(round(cells * aspect)))
-        mesh = fp.PeriodicGrid2D(nx=int(cells), ny=ny, dx=length / cells, dy=length / cells)
-        super().__init__(mesh, length)
+    def __init__(self, cells, length=1.0):
+        nx, ny = grid_shape(cells)
+        check("length", length, Range(0.0, np.inf, open_lo=True))
+        dx = length / nx
+        super().__init__(fp.PeriodicGrid2D(nx=nx, ny=ny, dx=dx, dy=dx), length, (nx, ny))
 
 
-class Bounded2D(Domain):
-    """A rectangle with flux boundaries on its left and right sides, closed top/bottom."""
+class Bounded2D(Grid2DDomain):
+    """A rectangle with flux boundaries on its left and right sides, closed top and bottom
+    (the 2D version of :class:`Bounded1D`)."""
 
     kind = "bounded-2d"
 
-    def __init__(self, cells, length=1.0, aspect=1.0):
-        check("cells", cells, Range(8, 10**5, integer=True))
-        ny = max(1, int(round(cells * aspect)))
-        mesh = fp.Grid2D(nx=int(cells), ny=ny, dx=length / cells, dy=length / cells)
-        super().__init__(mesh, length)
+    def __init__(self, cells, length=1.0):
+        nx, ny = grid_shape(cells)
+        check("length", length, Range(0.0, np.inf, open_lo=True))
+        dx = length / nx
+        super().__init__(fp.Grid2D(nx=nx, ny=ny, dx=dx, dy=dx), length, (nx, ny))
+
+
+def periodic(cells, length=1.0):
+    """:class:`Periodic1D` for a cell count, :class:`Periodic2D` for (nx, ny)."""
+    return Periodic1D(cells, length) if np.ndim(cells) == 0 else Periodic2D(cells, length)
+
+
+def bounded(cells, length=1.0, refine=None):
+    """:class:`Bounded1D` for a cell count, :class:`Bounded2D` for (nx, ny) (no refinement)."""
+    if np.ndim(cells) == 0:
+        return Bounded1D(cells, length, refine)
+    if refine is not None:
+        raise ParameterError(f"refine = {refine!r} is not allowed on a 2D grid; allowed: None")
+    return Bounded2D(cells, length)
 
 
 class MapFactors(NamedTuple):

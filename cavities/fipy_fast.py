@@ -547,3 +547,31 @@ class LinearLUSolver(fp.LinearLUSolver):
     def _matrixClass(self):
         base = super()._matrixClass
         return triplet_matrix_class(base) if shortcuts_on() and issubclass(base, _ScipyMatrix) else base
+
+
+class SymmetricOrderLUSolver(LinearLUSolver):
+    """LU for meshes of dimension > 1: FiPy's solve (scaled by the largest diagonal entry,
+    iterative refinement to the tolerance) with a symmetric fill-reducing ordering (minimum
+    degree on A^T + A) and diagonal pivots instead of COLAMD with partial pivoting, which on
+    a 2D grid lets the pivoting undo the ordering.  On the coupled Cahn-Hilliard pair at 64^2
+    the factors hold half the entries and factorise about 3x faster; the refinement sweeps
+    take the solve to the same tolerance (docs/performance.md, "2D").  A zero pivot (a
+    matrix without a dominant diagonal) raises, as FiPy's LU does for a singular matrix.
+    In stock mode FiPy's own LU runs."""
+
+    def _solve_(self, L, x, b):
+        if not shortcuts_on():
+            return super()._solve_(L, x, b)
+        from scipy.sparse.linalg import splu
+        maxdiag = max(numerix.absolute(L.diagonal()))
+        L, b = L * (1 / maxdiag), b * (1 / maxdiag)
+        tolerance_scale, _ = self._adaptTolerance(L, x, b)
+        LU = splu(L.asformat("csc"), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, relax=1, panel_size=10)
+        for iteration in range(min(self.iterations, 10)):
+            residual_vector, residual = self._residualVectorAndNorm(L, x, b)
+            if residual <= self.tolerance * tolerance_scale:
+                break
+            x[:] = x - LU.solve(residual_vector)
+        self._setConvergence(suite="scipy", code=0, iterations=iteration + 1, residual=residual)
+        self.convergence.warn()
+        return x

@@ -1,8 +1,9 @@
 """Results on disk: ``result.npz`` (arrays) + ``result.json`` (everything that made them).
 
-``result.npz`` holds ``x`` (the cell centres' x coordinates, shape (N,)), ``t`` (snapshot
-times), one array per field of shape ``(len(t), N)``, the geometry (``volume`` (N,) of each
-cell; ``centres`` (N, dim) on a mesh of dimension > 1; on the piston-mapped domain, where x
+``result.npz`` holds ``x`` (the cell centres: shape (N,) in 1D, (N, dim) on a 2D mesh), ``t``
+(snapshot times), one array per field of shape ``(len(t), N)``, the geometry (``volume`` (N,) of
+each cell; on a 2D mesh ``vertices`` (V, 2) and ``cell_vertices`` (N, k), each cell's vertex
+indices, -1 padded, from which ParaView and the plots draw it; on the piston-mapped domain, where x
 is the fixed mesh x*, ``delta`` (len(t),), from which :class:`Result` derives the physical
 positions ``x_phys`` = delta + (1 - delta) x (len(t), N), not stored)
 and the per-step series (``energy_t``, ``energy``:
@@ -35,7 +36,7 @@ FINISHED = ("complete", "steady", "formed")
 PRECISIONS = {"double": np.float64, "single": np.float32}
 
 #: arrays of result.npz that place the cells (``Domain.geometry``), not fields
-GEOMETRY = ("volume", "centres", "delta", "x_phys")
+GEOMETRY = ("volume", "vertices", "cell_vertices", "delta", "x_phys")
 
 #: geometry that :class:`Result` derives from the stored arrays, so never writes (files
 #: written before 2026-12-18 hold x_phys; it is read back and re-derived the same)
@@ -140,14 +141,30 @@ def jsonable(obj):
 
 
 def write_xdmf(result, path):
-    """A 1D time series ParaView opens: line cells between the cell faces."""
+    """A time series ParaView opens: in 1D, line cells between the cell faces; on a 2D mesh,
+    its cells from ``vertices`` and ``cell_vertices`` (quads, triangles or both)."""
     import meshio
 
     x = np.asarray(result.x)
-    dx = np.diff(x)
-    faces = np.concatenate([[x[0] - dx[0] / 2], (x[:-1] + x[1:]) / 2, [x[-1] + dx[-1] / 2]])
-    points = np.column_stack([faces, np.zeros_like(faces), np.zeros_like(faces)])
-    cells = [("line", np.column_stack([np.arange(len(x)), np.arange(1, len(x) + 1)]))]
+    if x.ndim == 1:
+        dx = np.diff(x)
+        faces = np.concatenate([[x[0] - dx[0] / 2], (x[:-1] + x[1:]) / 2, [x[-1] + dx[-1] / 2]])
+        points = np.column_stack([faces, np.zeros_like(faces), np.zeros_like(faces)])
+        cells = [("line", np.column_stack([np.arange(len(x)), np.arange(1, len(x) + 1)]))]
+        order = np.arange(len(x))
+    else:
+        vertices, ids = result.geometry["vertices"], result.geometry["cell_vertices"]
+        points = np.column_stack([vertices, np.zeros(len(vertices))]) if vertices.shape[1] == 2 else vertices
+        corners = np.sum(ids >= 0, axis=1)
+        cells, blocks = [], []
+        for k, kind in ((3, "triangle"), (4, "quad")):
+            rows = np.flatnonzero(corners == k)
+            if rows.size:
+                cells.append((kind, ids[rows, :k]))
+                blocks.append(rows)
+        if sum(len(b) for b in blocks) != len(ids):
+            raise ValueError("write_xdmf: only triangles and quadrilaterals can be written")
+        order = np.concatenate(blocks)  # meshio's cell blocks: cell data in the same order
     # meshio writes the heavy-data .h5 into the working directory and references it by
     # its bare name, so write from the output folder to keep the pair together
     here = os.getcwd()
@@ -156,6 +173,13 @@ def write_xdmf(result, path):
         with meshio.xdmf.TimeSeriesWriter(os.path.basename(path)) as writer:
             writer.write_points_cells(points, cells)
             for i, t in enumerate(result.t):
-                writer.write_data(float(t), cell_data={k: [np.asarray(v[i])] for k, v in result.fields.items()})
+                writer.write_data(float(t), cell_data={k: _split(np.asarray(v[i])[order], cells)
+                                                       for k, v in result.fields.items()})
     finally:
         os.chdir(here)
+
+
+def _split(values, cells):
+    """Cell data split into meshio's cell blocks."""
+    ends = np.cumsum([len(c[1]) for c in cells])[:-1]
+    return np.split(values, ends)

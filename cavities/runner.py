@@ -19,7 +19,9 @@ import numpy as np
 from . import fipy_fast
 from . import scenes as scenes_mod
 from .interrupts import Interrupted, stop_on_signals
+from .parameters import ParameterError
 from .results import Result, check_precision
+from .solvers import SOLVERS, default_solver
 from .stepper import Stepper
 from .trackers import Checkpoint, Energy, Progress, Snapshots, Tracker
 from .errors import RunFailed
@@ -47,13 +49,18 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     its fields at ``precision``, :data:`cavities.results.PRECISIONS`).
 
     ``checkpoint``: path of an ``.npz`` checkpoint written during the run;
-    ``resume=True`` continues from it when it exists."""
+    ``resume=True`` continues from it when it exists.  ``solver``: a name of
+    :data:`cavities.solvers.SOLVERS` or a FiPy solver (default by the mesh's dimension)."""
     scene, params, options, cells, t_end, times = scenes_mod.setup(
         scene_name, preset, set_values, cells, t_end, times)
     check_precision(precision)
+    if isinstance(solver, str) and solver not in SOLVERS:
+        raise ParameterError(f"solver = {solver!r} is not allowed; allowed: {', '.join(SOLVERS)}")
     fipy_fast.from_environment()  # FiPy's faster builds, unless CAVITIES_FIPY=stock
     wall0 = time.perf_counter()
     domain = scene.domain(cells, options)
+    if solver is None or isinstance(solver, str):
+        solver = default_solver(dim=domain.dim, name=solver)
     warnings_ = resolution_warnings(scene, params, options, domain)
     for w in warnings_:
         print(f"{scene.name}: warning: {w}", file=sys.stderr, flush=True)
@@ -77,7 +84,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     meta = {"scene": scene.name, "equations": scene.equations, "preset": preset or scene.preset,
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe(),
-            "discretisation": scene.discretisation, "warnings": warnings_}
+            "discretisation": scene.discretisation, "warnings": warnings_,
+            "solver": type(stepper.solver).__name__}
 
     def result(status, message=""):
         """The run's Result so far (``status`` "running" while it is under way)."""
@@ -92,7 +100,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                         "first_order_steps": stepper.stats.first_order_steps,
                         "rejection_reasons": dict(stepper.stats.reasons)},
                  totals=list(snaps.totals))
-        return Result(x=domain.x, t=np.array(snaps.t),
+        return Result(x=domain.centres, t=np.array(snaps.t),
                       fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=m,
                       series=energy.series(), geometry=domain.geometry(snaps.t))
 

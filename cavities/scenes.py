@@ -37,7 +37,8 @@ class Scene:
     description: str
     equations: str
     preset: str
-    domain: Callable[[int, Dict[str, Any]], domains.Domain]
+    #: ``domain(cells, options)``: cells is N (1D) or (nx, ny) (a 2D grid, if 2 is in ``dims``)
+    domain: Callable[[Any, Dict[str, Any]], domains.Domain]
     options: Dict[str, Option]
     cells: int
     t_end: float
@@ -69,6 +70,9 @@ class Scene:
     #: optional ``interfaces(params, options) -> {name: Gamma}``: the interfacial coefficients
     #: whose sqrt sets the interface widths (a run warns when the mesh does not resolve them)
     interfaces: Optional[Callable] = None
+    #: the dimensions the scene runs in: (1,), or (1, 2) for a scene whose physics carries
+    #: over to a 2D grid unchanged (no 1D closure in it)
+    dims: Tuple[int, ...] = (1,)
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -248,7 +252,7 @@ _register(Scene(
     description="gas-liquid spinodal decomposition and coarsening, periodic (Fig 2.4)",
     equations="(2.46)-(2.47)",
     preset="fig2_4",
-    domain=lambda n, o: domains.Periodic1D(n),
+    domain=lambda n, o: domains.periodic(n),
     options={"phi_g0": Option(0.55, OPEN_UNIT, "mean initial gas fraction"),
              "amplitude": Option(0.01, Range(0.0, 0.5), "half-width of the uniform initial noise"),
              "seed": Option(0, Range(0, 2**32 - 1, integer=True), "noise seed"),
@@ -257,6 +261,7 @@ _register(Scene(
     times=(0.0, 1e-5, 2e-5, 4e-5, 1e-4, 1e-3, 1e-2, 0.1),
     stepper=StepperOptions(dt0=1e-8, dt_max=1e-3, max_change=0.5),
     build=_build_gas_liquid, discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma": p.Gamma},
+    dims=(1, 2),
 ))
 
 _register(Scene(
@@ -418,6 +423,20 @@ def get(name) -> Scene:
     return SCENES[name]
 
 
+def check_cells(scene, cells):
+    """The resolution of a run of ``scene``: a whole number N in [8, 10^7] (1D) or, where
+    the scene runs in 2D, a pair (nx, ny) (nx in [8, 10^5], ny in [1, 10^5]); returned as an
+    int or a tuple of two ints."""
+    if np.ndim(cells) == 0:
+        check("cells", cells, Range(8, 10**7, integer=True))
+        return int(cells)
+    if 2 not in scene.dims:
+        raise ParameterError(f"cells = {tuple(cells)!r} (a 2D grid) is not allowed for scene {scene.name!r}: "
+                             "its physics is 1D only; allowed: a whole number of cells in [8, 10000000] "
+                             f"(2D scenes: {', '.join(s.name for s in SCENES.values() if 2 in s.dims)})")
+    return domains.grid_shape(tuple(cells))
+
+
 def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None, times=None):
     """Validate everything a run needs, before any work: returns (scene, params,
     options, cells, t_end, times).  ``set_values`` mixes parameters and options."""
@@ -431,8 +450,7 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
     option_changes = {k: v for k, v in set_values.items() if k not in param_names}
     params = params.replace(**param_changes)
     options = scene.resolve_options({**options, **option_changes})
-    cells = scene.cells if cells is None else cells
-    check("cells", cells, Range(8, 10**7, integer=True))
+    cells = check_cells(scene, scene.cells if cells is None else cells)
     if t_end is None:
         t_end = scene.t_end if scene.t_end_from_options is None else scene.t_end_from_options(options)
     check("t_end", t_end, Range(0.0, math.inf, open_lo=True))
@@ -448,4 +466,4 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
         params = scene.params_from_options(params, options)
     if scene.check is not None:
         scene.check(params, options)
-    return scene, params, options, int(cells), float(t_end), times
+    return scene, params, options, cells, float(t_end), times

@@ -125,7 +125,7 @@ class Stats:
 class Stepper:
     def __init__(self, model, options: StepperOptions = StepperOptions(), solver=None):
         self.model, self.options = model, options
-        self.solver = solver or default_solver()
+        self.solver = solver or default_solver(dim=getattr(getattr(model, "mesh", None), "dim", 1))
         self.stats = Stats()
         self.t = 0.0
         self.dt = options.dt0

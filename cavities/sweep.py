@@ -85,7 +85,7 @@ def settings_match(meta, case):
     params, opts = meta.get("parameters", {}), meta.get("options", {})
     return (meta.get("preset") == (case.preset or scene.preset)
             and meta.get("discretisation") == scene.discretisation
-            and meta.get("cells") == cells and meta.get("t_end") == t_end
+            and meta.get("cells") == jsonable(cells) and meta.get("t_end") == t_end
             and meta.get("times") == list(times)
             and all(params.get(k, v) == v for k, v in jsonable(resolved.as_dict()).items())
             and all(opts.get(k, v) == v for k, v in jsonable(options).items()))

@@ -1,0 +1,94 @@
+"""Two dimensions (issue 17): the gas-liquid scene on 2D grids from ``cells=(nx, ny)`` /
+``--cells NXxNY``, its results (cell centres (N, 2), vertices and cell-vertex lists) and
+their XDMF export, and the checks that a y-invariant 2D run is the 1D run."""
+import os
+import subprocess
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+from cavities import cli, models, runner, scenes
+from cavities.parameters import ParameterError
+from cavities.results import Result
+from cavities.stepper import Stepper
+from cavities.trackers import Snapshots
+
+
+def test_a_y_invariant_2d_gas_liquid_run_is_the_1d_run():
+    """(2.46)-(2.47) on a 64 x 3 periodic grid from the 1D run's initial state copied along y:
+    the same steps and the same fields at every snapshot to round-off as the spinodal
+    instability amplifies it (measured on 48 cells: noise grown 44-fold, difference 6e-12), the energy per area the
+    same."""
+    t_end, times, values = 2e-4, (0.0, 1e-4, 2e-4), {"Gamma": 1e-3}
+    one = runner.run("gas-liquid", cells=64, t_end=t_end, times=times, progress=False, set_values=values)
+    scene, p, o, cells, _, _ = scenes.setup("gas-liquid", cells=(64, 3), set_values=values)
+    domain = scene.domain(cells, o)
+    model = models.GasLiquidModel(domain, p, o, np.tile(one["phi_g"][0], 3))
+    snaps = Snapshots(times)
+    stepper = Stepper(model, scene.stepper_options(o))
+    stepper.run(t_end, [snaps])
+    assert stepper.stats.steps == one.meta["stats"]["steps"]
+    two = np.array(snaps.fields["phi_g"]).reshape(len(times), 3, 64)
+    assert np.ptp(one["phi_g"][-1]) > 10 * np.ptp(one["phi_g"][0])  # the separation has grown
+    for k in range(3):
+        np.testing.assert_allclose(two[:, k, :], one["phi_g"], rtol=0, atol=1e-10)
+    width = domain.describe()["width"]
+    assert model.energy() / width == pytest.approx(one.series["energy"][-1], rel=1e-10)
+
+
+def test_a_2d_run_saves_centres_and_cells_and_exports_them_to_xdmf(tmp_path, monkeypatch):
+    """cells=(16, 12): fields (len t, 192), x the cell centres (192, 2), volume, vertices and
+    quads; gas conserved, energy falling at every step; the XDMF series reads back with meshio."""
+    r = runner.run("gas-liquid", cells=(16, 12), t_end=1e-4, times=(0.0, 5e-5, 1e-4), out=str(tmp_path),
+                   fmt="xdmf", progress=False, set_values={"amplitude": 0.05})
+    back = Result.load(str(tmp_path))
+    assert back["phi_g"].shape == (3, 192) and back.x.shape == (192, 2)
+    assert back.meta["cells"] == [16, 12] and back.meta["domain"]["shape"] == [16, 12]
+    g = back.geometry
+    assert g["vertices"].shape == (17 * 13, 2) and g["cell_vertices"].shape == (192, 4)
+    assert g["volume"].sum() == pytest.approx(12 / 16)
+    corners = g["vertices"][g["cell_vertices"]]           # each quad's corners surround its centre
+    np.testing.assert_allclose(corners.mean(axis=1), back.x, atol=1e-12)
+    gas = [tot["gas"] for tot in r.meta["totals"]]
+    assert np.ptp(gas) < 1e-13
+    assert np.all(np.diff(back.series["energy"]) < 0)
+    monkeypatch.chdir(tmp_path)
+    with meshio.xdmf.TimeSeriesReader("result.xdmf") as reader:
+        points, cells = reader.read_points_cells()
+        assert cells[0].type == "quad" and len(cells[0].data) == 192 and points.shape == (17 * 13, 3)
+        t, _, cell_data = reader.read_data(reader.num_steps - 1)
+    assert t == pytest.approx(1e-4)
+    np.testing.assert_array_equal(cell_data["phi_g"][0], back["phi_g"][-1])
+
+
+def test_a_1d_only_scene_refuses_a_2d_grid_before_any_work():
+    with pytest.raises(ParameterError, match=r"cells = \(32, 32\).*scene 'formation'.*allowed: a whole number"):
+        scenes.setup("formation", cells=(32, 32))
+    with pytest.raises(ParameterError, match=r"cells \(nx\) = 4 is outside the allowed range"):
+        scenes.setup("gas-liquid", cells=(4, 4))
+
+
+def test_the_command_line_reads_nx_by_ny():
+    assert cli._cells("128x64") == (128, 64) and cli._cells("500") == 500
+    for bad in ("128x", "x", "12x3x4", "abc"):
+        with pytest.raises(ParameterError, match="--cells expects N or NXxNY"):
+            cli._cells(bad)
+    proc = subprocess.run([sys.executable, "-m", "cavities", "run", "formation", "--cells", "32x32", "--quiet",
+                           "--out", os.devnull], capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "is not allowed for scene 'formation'" in proc.stderr
+
+
+def test_both_lu_solvers_give_the_same_2d_run_to_their_tolerance():
+    """lu (COLAMD, partial pivoting) and lu-symmetric (minimum degree on A^T + A, diagonal
+    pivots, refined to the same absolute tolerance): the same steps and fields to 1e-10 on a
+    24 x 24 grid as the noise smooths and separates; an unknown solver name stops the run before any work."""
+    kw = dict(cells=(24, 24), t_end=1e-4, times=(0.0, 1e-4), progress=False, set_values={"Gamma": 4e-3})
+    a, b = (runner.run("gas-liquid", solver=name, **kw) for name in ("lu", "lu-symmetric"))
+    assert a.meta["solver"] == "LinearLUSolver" and b.meta["solver"] == "SymmetricOrderLUSolver"
+    assert a.meta["stats"]["steps"] == b.meta["stats"]["steps"]
+    assert np.abs(a["phi_g"][-1] - a["phi_g"][0]).max() > 1e-3  # the noise has been reshaped
+    np.testing.assert_allclose(a["phi_g"], b["phi_g"], rtol=0, atol=1e-10)
+    with pytest.raises(ParameterError, match="solver = 'umfpack' is not allowed; allowed: lu, lu-symmetric"):
+        runner.run("gas-liquid", solver="umfpack", **kw)
