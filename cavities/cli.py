@@ -98,10 +98,14 @@ def build_parser():
                         "plot from all the figure's cases on disk")
     f.add_argument("--workers", type=int, metavar="N",
                    help="processes for the simulation sweep (default: one per core)")
+    f.add_argument("--format", nargs="+", default=[], metavar="FMT",
+                   help="also write the figure as pdf and/or svg (the PNG is always written)")
     p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
     p.add_argument("id")
     p.add_argument("--quick", action="store_true")
     p.add_argument("--out", default="figures")
+    p.add_argument("--format", nargs="+", default=[], metavar="FMT",
+                   help="also write the figure as pdf and/or svg (the PNG is always written)")
     calculators = {
         "stability": "linear stability of the homogeneous state (§3.2): k*, s*, band, pi/k*",
         "reduced": "equilibria of the reduced model (§3.3): global and local minima "
@@ -189,11 +193,11 @@ def main(argv=None):
         elif args.command == "figure":
             from . import figures
             print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,
-                               cases=args.cases, workers=args.workers))
+                               cases=args.cases, workers=args.workers, formats=args.format))
         elif args.command == "replot":
             from . import figures
             base = os.path.join(args.out, "quick") if args.quick else args.out
-            print(figures.replot(args.id, base, quick=args.quick))
+            print(figures.replot(args.id, base, quick=args.quick, formats=args.format))
     except ParameterError as err:
         print(f"cavities: error: {err}", file=sys.stderr)
         return 2

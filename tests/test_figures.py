@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from cavities import figures
+from cavities.parameters import ParameterError
 
 HERE = os.path.dirname(__file__)
 REPO = os.path.join(HERE, "..")
@@ -62,3 +63,19 @@ def test_full_figure_matches_published_data(fig_id, tmp_path):
     figures.make(fig_id, str(tmp_path), quick=False, progress=False)
     summary = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))
     _check(summary, json.load(open(os.path.join(REPO, "figures", f"{fig_id}.json"))))
+
+
+def test_a_figure_is_also_written_as_vector_files(tmp_path):
+    """``formats=("pdf", "svg")`` (``--format pdf svg``): the PNG and, beside it, a PDF and an
+    SVG of the same figure; an unknown format stops before any work, naming the allowed ones."""
+    png = figures.make("fig2_2", str(tmp_path), quick=True, progress=False, formats=("pdf", "svg"))
+    base = os.path.splitext(png)[0]
+    assert os.path.getsize(png) > 10_000
+    with open(base + ".pdf", "rb") as fh:
+        assert fh.read(5) == b"%PDF-"
+    with open(base + ".svg") as fh:
+        assert "<svg" in fh.read(2000)
+    figures.replot("fig2_2", os.path.join(tmp_path, "quick"), quick=True)  # no formats: PNG only
+    with pytest.raises(ParameterError, match="format = 'eps' is not allowed; allowed: png, pdf, svg"):
+        figures.make("fig2_2", str(tmp_path / "other"), quick=True, progress=False, formats=("eps",))
+    assert not os.path.exists(tmp_path / "other")

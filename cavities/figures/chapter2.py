@@ -90,9 +90,7 @@ def _plot_2_4(results, png):
     ax.set(xlabel="x", ylabel=r"$\phi_g$", ylim=(0, 1), xlim=(0, 1),
            title=rf"gas-liquid separation, $M_r$={p.Mr:g}, $\chi_{{gl}}$={p.chi_gl:g}, $\Gamma$={p.Gamma:g}")
     ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.2))
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     final = r["phi_g"][-1]
     return {"binodal": [lo, hi], "final_min": float(final.min()), "final_max": float(final.max()),
             "times": r.t.tolist()}
@@ -140,9 +138,7 @@ def _plot_2_5(results, png):
     inset.set_xlabel(r"$\Gamma_2$", fontsize=8)
     inset.set_ylabel(r"$\bar e_{rms}$", fontsize=8)
     inset.tick_params(labelsize=7)
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     order = np.argsort(gammas)
     return {"Gamma2": [gammas[i] for i in order], "rms": [errs[i] for i in order],
             "delta_sharp": sharp.delta, "phi_right_sharp": sharp.phi_right}
@@ -165,9 +161,7 @@ def _plot_2_6(results, png):
             ax.plot(r.x, 1 - S, color=c, lw=1.2, label=f"t = {t:g}")
     ax.set(xlabel="x", ylabel=r"$S_l$", xlim=(0, 1), ylim=(0, 1.05), title="imbibition into a rigid medium")
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     return {"times": r.t.tolist(), "front": fronts}
 
 

@@ -65,9 +65,7 @@ def _plot_3_1(results, png):
     axes[0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.35))
     axes[-1].set_xlabel("x")
     axes[-1].set_xlim(0, r.meta["domain"]["length"])
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     gas = [t["gas"] for t in r.meta["totals"]]
     solid = [t["solid"] for t in r.meta["totals"]]
     return {"snapshots": states, "gas_drift": float(np.ptp(gas)), "solid_drift": float(np.ptp(solid)),
@@ -137,9 +135,7 @@ def _plot_3_2(results, png):
         ax.set(xlim=(0, rs[0].meta["domain"]["length"]), ylim=(0, 1))
         ax.tick_params(labelsize=6)
     fig.suptitle(rf"$\phi_g$ (red) and $\phi_s$ (blue) at t = {rs[0].t[-1]:g}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     points.sort(key=lambda q: (q["D"], q["chi_gs"]))
     return {"points": points, "D": Ds, "chi_gs": chis}
 
@@ -203,9 +199,7 @@ def _plot_3_4(results, png):
     ax.set(xlabel=r"$\mathcal{D}$", ylabel=r"$\Delta_g$", ylim=(0, 0.2), xlim=(min(Ds) - 0.2, max(Ds) + 0.2),
            title=f"{per_D}; labels: runs that formed cavities")
     ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     for q, a in zip(rows, at):
         q["lsa_delta_g"] = float(a) if np.isfinite(a) else None
     return {"rows": rows, "D_c": D_c, "cells": next(iter(results.values())).meta["cells"]}
@@ -282,9 +276,7 @@ def _plot_3_3(arrays, meta, png):
                               f"{meta['parameters']['chi_gs']:g}")
     ax.plot([], [], "o", color="0.4", ms=3, label=r"minimal critical $\mathcal{D}$")
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 0.93))
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     return {"chi_gs": chis.tolist(), "D_min": [finite_or_none(x) for x in arrays["D_min"]],
             "S0_at_D_min": [finite_or_none(x) for x in arrays["S0_at_D_min"]],
             "sample_D": arrays["sample_D"].tolist(),
@@ -324,9 +316,7 @@ def _plot_3_4_lsa(arrays, meta, png):
     ax.text(0.5 * (D[0] + D_c), 0.2, "stable", ha="center", fontsize=9)
     ax.set(xlabel=r"$\mathcal{D}$", ylabel=r"$\Delta_g$", xlim=(D[0], D[-1]), ylim=(0, 0.25))
     ax.legend(fontsize=8, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     return {"D_c": D_c, "sample_D": arrays["sample_D"].tolist(),
             "delta_g": [finite_or_none(x) for x in arrays["sample_delta_g"]],
             "k_star": [finite_or_none(x) for x in arrays["sample_k_star"]],

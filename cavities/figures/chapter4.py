@@ -94,9 +94,7 @@ def _plot_4_2(results, png):
                            phi_g_max=float(r["phi_g"][i].max()), phi_s_min=float(1 - r["phi"][i].max())))
     axes[0, 0].legend(fontsize=7, ncol=4, loc="lower left", bbox_to_anchor=(0, 1.02))
     axes[-1, 0].set_xlabel(r"$x = \delta + (1 - \delta)x_*$ (piston: grey dashed)")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     gas = diag.column("gas")
     out = dict(case_numbers(r), panels=panels,
                solid_drift=float(np.ptp(diag.column("solid"))),
@@ -172,9 +170,7 @@ def _plot_4_3(results, png):
         ax.set_xlabel(r"$\delta$")
     axes[1, 1].text(0.02, 0.97, r"dotted: toy model (4.16)-(4.19), $M = 2/\mathcal{D}$, "
                     r"$p_c^e = 0.3\chi_{gs}^{1.44}$", transform=axes[1, 1].transAxes, fontsize=7, va="top")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     cases = [dict(rows[n], name=n, toy=toys.get(n)) for n in sorted(rows, key=lambda n: (rows[n]["D"],
                                                                                          rows[n]["chi_gs"]))]
     return {"cases": cases,
@@ -242,9 +238,7 @@ def _plot_4_4(results, png):
     axes[1].set_xlabel(r"$\delta$")
     p = r.meta["parameters"]
     axes[0].set_title(rf"$\mathcal{{D}}$ = {p['D']:g}, $\chi_{{gs}}$ = {p['chi_gs']:g}")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     out = dict(case_numbers(r), **cyc, retracting_snapshots=int(back.sum()),
                Delta_g_final=float(cav[-1]), sigma_final=float(sig[-1]))
     if partial is not None:
@@ -353,9 +347,7 @@ def _plot_4_7(results, png):
     axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$ (x: invaded region; o: its core)", xlim=(0, xb[-1]),
             ylim=(0.6, 1.01), title="(b)")
     axb.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     fit = lambda f, form, thesis=None: dict({"coefficient": f[0], "exponent": f[1], "form": form},
                                             **({"thesis": thesis} if thesis else {}))
     return {"a": a, "b": b,
@@ -539,9 +531,7 @@ def _plot_4_9(arrays, meta, png):
     axes[0].set_ylabel(r"$\bar\sigma$")
     axes[0].set_title(rf"$p_c^e$ = {meta['settings']['left']['p_ce']:g}", fontsize=9)
     axes[1].set_title(r"$M$ = 3", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     tl, tr = arrays["thresholds_left"], arrays["thresholds_right"]
     return {"M": arrays["M"].tolist(), "p_ce": arrays["p_ce"].tolist(),
             "delta_1_left": tl[:, 0].tolist(), "delta_2_left": tl[:, 1].tolist(),

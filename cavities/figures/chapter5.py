@@ -7,7 +7,7 @@ import numpy as np
 from ..analysis import toy
 from ..results import finite_or_none
 from .pipeline import AnalyticFigure, register
-from .style import shades
+from .style import save, shades
 
 
 
@@ -72,9 +72,7 @@ def _make_sweep_plot(fig_id):
         bot.set(xlabel=r"$\delta$", ylabel=r"$p_c$", xlim=(0, d[-1]), ylim=(0, 1.5))
         top.legend(fontsize=7, loc="lower left")
         bot.legend(fontsize=7, loc="upper left")
-        fig.tight_layout()
-        fig.savefig(png, dpi=150)
-        plt.close(fig)
+        save(fig, png)
         return {name: vals.tolist(), "omega_c": meta["omega_c"],
                 "delta_1": [finite_or_none(x) for x in arrays["delta_1"]],
                 "delta_2": [finite_or_none(x) for x in arrays["delta_2"]],
@@ -169,9 +167,7 @@ def _plot_5_9(arrays, meta, png):
     b.set(xlabel=r"$\omega_c$", ylabel=r"$p_c^e / p_c^{e,0}$", xlim=(0, 1.5), ylim=(0.9, 2.1),
           title="(b) entry pressure vs clogging number")
     b.legend(fontsize=7, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(png, dpi=150)
-    plt.close(fig)
+    save(fig, png)
     th = arrays["thresholds"]
     return {"omega_quoted": arrays["omega_quoted"].tolist(),
             "omega_computed": arrays["omega_computed"].tolist(),

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import sys
 
-from . import pipeline
+from . import pipeline, style
 from .pipeline import AnalyticFigure, compute_together, make
 
 
@@ -35,7 +35,12 @@ def chapter_main(chapter, argv=None, out="figures"):
                          "the figure is plotted from all its cases on disk")
     ap.add_argument("--workers", type=int, metavar="N",
                     help="processes for the simulation sweeps (default: one per core)")
+    ap.add_argument("--format", nargs="+", default=[], metavar="FMT",
+                    help="also write each figure as pdf and/or svg (the PNG is always written)")
     args = ap.parse_args(argv)
+    bad = [f for f in args.format if f != "png" and f not in style.VECTOR_FORMATS]
+    if bad:
+        ap.error(f"--format {bad[0]}: allowed: png, {', '.join(style.VECTOR_FORMATS)}")
     if args.workers is not None and args.workers < 1:
         ap.error(f"--workers {args.workers}: allowed range is a whole number >= 1")
     for fig_id in args.only or fig_ids:
@@ -58,7 +63,7 @@ def chapter_main(chapter, argv=None, out="figures"):
             continue
         t0 = time.perf_counter()
         png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases,
-                   workers=args.workers)
+                   workers=args.workers, formats=args.format)
         print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print(f"total {time.perf_counter() - total:.1f} s", flush=True)
     if failed:

@@ -24,6 +24,7 @@ from ..interrupts import stop_on_signals
 from ..parameters import ParameterError
 from ..results import Result, jsonable
 from ..sweep import Case, local_pool, run_sweep, signature, stop_pool
+from . import style
 
 #: every figure by id, filled by the chapter modules (:func:`register`)
 FIGURES: Dict[str, object] = {}
@@ -170,14 +171,16 @@ def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, wor
     return errors
 
 
-def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None):
+def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None, formats=()):
     """Compute and plot one figure; returns the path of the PNG.  With ``cases`` (shell-style
     name patterns) only the matching cases are computed, and the figure is plotted from every
     case on disk: a large sweep can be filled in a part at a time.  ``workers``: processes of
-    the local pool (default one per core; 1 leaves the other cores free)."""
+    the local pool (default one per core; 1 leaves the other cores free).  ``formats``: vector
+    formats written beside the PNG (:data:`~cavities.figures.style.VECTOR_FORMATS`)."""
     if fig_id not in FIGURES:
         raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
     check_workers(workers)
+    check_formats(formats)
     fig = FIGURES[fig_id]
     base = os.path.join(out_dir, "quick") if quick else out_dir
     if isinstance(fig, AnalyticFigure):
@@ -191,9 +194,9 @@ def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, work
         meta = dict(meta, figure=fig_id, quick=quick, version=__version__,
                     wall_time=time.perf_counter() - t0)
         save_data(os.path.join(base, "data", fig_id), arrays, meta)
-        return replot(fig_id, base, quick=quick)
+        return replot(fig_id, base, quick=quick, formats=formats)
     results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases, workers=workers)
-    return replot(fig_id, base, None if cases else results, quick)
+    return replot(fig_id, base, None if cases else results, quick, formats=formats)
 
 
 def _summary(base, fig_id):
@@ -205,8 +208,16 @@ def _summary(base, fig_id):
         return None
 
 
-def replot(fig_id, base, results=None, quick=False):
-    """Plot a figure from its saved data alone."""
+def check_formats(formats):
+    """Each of ``formats`` must be "png" (always written) or a vector format of
+    :data:`~cavities.figures.style.VECTOR_FORMATS`."""
+    bad = [f for f in formats if f != "png" and f not in style.VECTOR_FORMATS]
+    if bad:
+        raise ParameterError(f"format = {bad[0]!r} is not allowed; allowed: png, {', '.join(style.VECTOR_FORMATS)}")
+
+
+def replot(fig_id, base, results=None, quick=False, formats=()):
+    """Plot a figure from its saved data alone (also in the vector ``formats``)."""
     import matplotlib
     matplotlib.use("Agg")
     if fig_id not in FIGURES:
@@ -214,6 +225,16 @@ def replot(fig_id, base, results=None, quick=False):
     fig = FIGURES[fig_id]
     os.makedirs(base, exist_ok=True)
     png = os.path.join(base, f"{fig_id}.png")
+    check_formats(formats)
+    with style.vector_formats([f for f in formats if f != "png"]):
+        summary = _plot(fig, base, png, results, quick)
+    with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
+        json.dump(jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
+    return png
+
+
+def _plot(fig, base, png, results, quick):
+    fig_id = fig.id
     if isinstance(fig, AnalyticFigure):
         summary = fig.plot(*load_data(os.path.join(base, "data", fig_id)), png)
     else:
@@ -224,6 +245,4 @@ def replot(fig_id, base, results=None, quick=False):
             if not results:
                 raise ParameterError(f"no saved runs of {fig_id!r} in {folder}; make the figure first")
         summary = fig.plot(results, png)
-    with open(os.path.join(base, f"{fig_id}.json"), "w") as fh:
-        json.dump(jsonable(dict(summary, figure=fig_id, caption=fig.caption)), fh, indent=2)
-    return png
+    return summary
