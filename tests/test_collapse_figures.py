@@ -275,6 +275,11 @@ def test_fig4_3_published_runs_show_the_three_regimes_and_fit_4_11(tmp_path):
     for q in s["cases"]:
         assert q["post_slope"] > q["pre_slope"] and q["sigma_plat_spread"] < 1e-3 * q["sigma_plat"]
         assert q["delta_1"] < q["delta_2"] < q["delta_end"]
+        # the gas reaches the permeable piston, if at all, only after the collapse, as all the
+        # liquid is expelled (measured: the last snapshot, delta = 0.4, of 3 of the 9 runs)
+        if q["delta_breakthrough"] is not None:
+            assert q["delta_2"] < q["delta_breakthrough"] <= q["delta_end"]
+    assert 0 < sum(q["delta_breakthrough"] is not None for q in s["cases"]) < len(s["cases"])
     _agrees_with_coexistence(s["cases"])
 
 

@@ -36,6 +36,10 @@ totals (``result.meta["totals"][i]["delta"]``).  Definitions and thresholds:
   that line: a mesh ripple, periodic in delta with about one cell's advance, as the
   invasion front crosses the cells (2.3e-4 sigma_plat peak to peak at 500 cells, five
   times smaller at 1000; docs/collapse.md).
+* **delta_breakthrough**: the first advancing snapshot where the gas saturation in the cell
+  at the piston exceeds ``gas_rich``: the gas has crossed the packing and leaves through the
+  permeable piston (4.5a); the packing there relaxes and sigma bar drops (the Fig 4.3 runs at
+  delta ~ 0.3995, as all liquid is expelled near phi_0 (1 - Delta_g0) = 0.41).  NaN if never.
 * **delta_1** (first pore invasion): where the pre-invasion stress line meets the plateau,
   sigma bar = a + b delta fitted on delta in [delta_inv/4, 3 delta_inv/4] (past the start-up
   adjustment, before the rounding of the kink); the kink of Fig 4.3, independent of the
@@ -83,6 +87,7 @@ class CollapseDiagnostics:
     sigma_plat_spread: float = math.nan
     sigma_plat_trend: float = math.nan
     sigma_plat_ripple: float = math.nan
+    delta_breakthrough: float = math.nan
     thresholds: Dict[str, float] = field(default_factory=dict)
 
     def column(self, name):
@@ -186,6 +191,10 @@ def diagnose_collapse(result, p: Optional[Parameters] = None, solid_free=0.5, ga
                                         S_core, anywhere))
     B, cav, d, sig = (out.column(k) for k in ("invaded_size", "cavity_size", "delta", "sigma_bar"))
     advancing = np.concatenate([[True], np.diff(d) >= 0])
+    at_piston = np.asarray(result.fields["phi_g"])[:, 0] / np.asarray(result.fields["phi"])[:, 0]
+    through = np.flatnonzero((at_piston > gas_rich) & advancing)
+    if through.size:
+        out.delta_breakthrough = float(d[int(through[0])])
     first = np.flatnonzero((B > invaded_min) & advancing)
     if not first.size:
         return out

@@ -109,6 +109,7 @@ def case_numbers(r) -> Dict:
                 sigma_plat_spread=finite_or_none(diag.sigma_plat_spread),
                 sigma_plat_trend=finite_or_none(diag.sigma_plat_trend),
                 sigma_plat_ripple=finite_or_none(diag.sigma_plat_ripple),
+                delta_breakthrough=finite_or_none(diag.delta_breakthrough),
                 S_g_plat=finite_or_none(plateau_saturation(diag)),
                 S_g_core=finite_or_none(plateau_saturation(diag, "S_g_core")),
                 sigma_plat_coexistence=None if co is None else co.sigma_plat,

@@ -73,7 +73,7 @@ def _plot_4_2(results, png):
     diag = cd.diagnose_collapse(r)
     deltas = cd.piston_positions(r)
     rows = [int(np.argmin(np.abs(deltas - d))) for d in FIG4_2_DELTAS if d <= deltas.max() + 1e-12]
-    fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 1.9 * len(rows)), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 2.0 * len(rows) + 0.3), sharex=True, squeeze=False)
     panels = []
     for ax, i in zip(axes[:, 0], rows):
         delta, s = deltas[i], diag.states[i]
@@ -84,16 +84,17 @@ def _plot_4_2(results, png):
         ax.plot(x, -r["sigma"][i], color="tab:green", lw=0.8, label=r"$-\sigma'_{xx}$")
         ax.axvline(delta, color="0.5", ls="--", lw=1.2)
         ax.axvspan(0, delta, color="0.9")
-        ax.set(xlim=(0, 1), ylabel=f"t = {r.t[i]:g}")
-        ax.text(0.99, 0.5, rf"$\delta$ = {delta:.4g}, $\Delta_g$ = {s.cavity_size:.3f}, "
-                rf"$\mathcal{{B}}$ = {s.invaded_size:.3f}, $\bar\sigma$ = {s.sigma_bar:.3f}",
-                transform=ax.transAxes, ha="right", fontsize=7,
-                bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+        ax.set(xlim=(0, 1), ylim=(-0.08, 1.08))
+        # the snapshot's numbers above its panel, where they hide no curve
+        ax.set_title(rf"t = {r.t[i]:g}:  $\delta$ = {delta:.4g},  $\Delta_g$ = {s.cavity_size:.3f},  "
+                     rf"$\mathcal{{B}}$ = {s.invaded_size:.3f},  $\bar\sigma$ = {s.sigma_bar:.3f}",
+                     fontsize=7.5, loc="left", pad=3)
         panels.append(dict(t=float(r.t[i]), delta=float(delta), Delta_g=s.cavity_size, B=s.invaded_size,
                            S_g_invaded=finite_or_none(s.S_g_invaded), sigma_bar=s.sigma_bar,
                            phi_g_max=float(r["phi_g"][i].max()), phi_s_min=float(1 - r["phi"][i].max())))
-    axes[0, 0].legend(fontsize=7, ncol=4, loc="lower left", bbox_to_anchor=(0, 1.02))
+    axes[0, 0].legend(fontsize=7, ncol=4, loc="lower right", bbox_to_anchor=(1, 1.12))
     axes[-1, 0].set_xlabel(r"$x = \delta + (1 - \delta)x_*$ (piston: grey dashed)")
+    fig.supylabel(r"$\phi_g$, $\phi_s$, $d$, $-\sigma'_{xx}$ (compression positive)", fontsize=9)
     save(fig, png)
     gas = diag.column("gas")
     out = dict(case_numbers(r), panels=panels,
@@ -152,6 +153,9 @@ def _plot_4_3(results, png):
             label = (rf"$\mathcal{{D}}$ = {q['D']:g}" if key == "D" else rf"$\chi_{{gs}}$ = {q['chi_gs']:g}")
             axes[0, col].plot(d, diag.column("cavity_size"), lw=1.3, label=label, **style)
             axes[1, col].plot(d, diag.column("sigma_bar"), lw=1.3, **style)
+            if math.isfinite(diag.delta_breakthrough):  # gas leaves through the piston: the stress drops
+                k = int(np.argmax(d >= diag.delta_breakthrough))
+                axes[1, col].plot(d[k], diag.column("sigma_bar")[k], "x", color=style["color"], ms=6)
             settings = toy_mapping(q["D"], q["chi_gs"], q["Delta_g_start"],
                                    from_mapping(r.meta["parameters"]).phi0)
             dd = np.linspace(0.0, d.max(), 300)
@@ -170,6 +174,8 @@ def _plot_4_3(results, png):
         ax.set_xlabel(r"$\delta$")
     axes[1, 1].text(0.02, 0.97, r"dotted: toy model (4.16)-(4.19), $M = 2/\mathcal{D}$, "
                     r"$p_c^e = 0.3\chi_{gs}^{1.44}$", transform=axes[1, 1].transAxes, fontsize=7, va="top")
+    axes[1, 0].text(0.02, 0.97, "x: the gas reaches the piston and leaves through it;\nthe packing there "
+                    "relaxes and the stress drops", transform=axes[1, 0].transAxes, fontsize=7, va="top")
     save(fig, png)
     cases = [dict(rows[n], name=n, toy=toys.get(n)) for n in sorted(rows, key=lambda n: (rows[n]["D"],
                                                                                          rows[n]["chi_gs"]))]
@@ -229,15 +235,19 @@ def _plot_4_4(results, png):
         rp = results["partial"]
         dp = cd.diagnose_collapse(rp)
         pp = rp.meta["parameters"]
-        label = rf"partial ($\chi_{{gs}}$ = {pp['chi_gs']:g}, to $\delta$ = {dp.column('delta').max():.3g})"
+        label = rf"partial cycle to $\delta$ = {dp.column('delta').max():.3g} and back"
         for ax, key in ((axes[0], "cavity_total"), (axes[1], "sigma_bar")):
             ax.plot(dp.column("delta"), dp.column(key), color="tab:orange", lw=1.0, label=label)
         partial = dict(case_numbers(rp), **branch_difference(dp))
-        axes[0].legend(fontsize=7)
-    axes[1].legend(fontsize=8)
+        axes[0].legend(fontsize=7, loc="lower left")
+    axes[1].legend(fontsize=7, loc="lower right", ncol=2)  # below the plateau, where no curve runs
     axes[1].set_xlabel(r"$\delta$")
     p = r.meta["parameters"]
-    axes[0].set_title(rf"$\mathcal{{D}}$ = {p['D']:g}, $\chi_{{gs}}$ = {p['chi_gs']:g}")
+    title = rf"black: cycle at $\mathcal{{D}}$ = {p['D']:g}, $\chi_{{gs}}$ = {p['chi_gs']:g}"
+    if "partial" in results:
+        pp = results["partial"].meta["parameters"]
+        title += rf";  orange: partial cycle at $\mathcal{{D}}$ = {pp['D']:g}, $\chi_{{gs}}$ = {pp['chi_gs']:g}"
+    axes[0].set_title(title, fontsize=9)
     save(fig, png)
     out = dict(case_numbers(r), **cyc, retracting_snapshots=int(back.sum()),
                Delta_g_final=float(cav[-1]), sigma_final=float(sig[-1]))
@@ -303,6 +313,16 @@ def _coexistence_lines(a, b):
     return lines
 
 
+def _legend_by_marker_and_colour(ax, Ds, marker, colour_labels, loc="upper left"):
+    """One legend entry per marker (D), one per colour, then the axis's own lines."""
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], ls="none", marker=marker[D], mfc="none", color="k", label=rf"$\mathcal{{D}}$={D:g}")
+               for D in Ds]
+    handles += [Line2D([], [], ls="none", marker="s", color=c, label=label) for label, c in colour_labels]
+    handles += [h for h in ax.get_lines() if not h.get_label().startswith("_")]
+    ax.legend(handles=handles, fontsize=6, loc=loc, ncol=2)
+
+
 def _plot_4_7(results, png):
     import matplotlib.pyplot as plt
     rows = {name: case_numbers(r) for name, r in results.items()}
@@ -316,10 +336,17 @@ def _plot_4_7(results, png):
     fb_co = power_law_fit([q["chi_gl"] for q in b], [1.0 - nan(q["S_g_coexistence"]) for q in b])
     lines = _coexistence_lines(a, b)
     fig, (axa, axb) = plt.subplots(1, 2, figsize=(10, 4))
-    groups_a = sorted({(q["D"], q["chi_gsl"]) for q in a})
-    for (D, g), c in zip(groups_a, shades(len(groups_a), "viridis")):
+    # marker by D, colour by the other varied parameter, hollow and side by side (offset in x
+    # by D), so that the nine lines of each panel can be told apart and none hides another
+    Ds = sorted({q["D"] for q in a + b})
+    marker = dict(zip(Ds, "osD^v"))
+    offset = {D: (k - (len(Ds) - 1) / 2) * 0.035 for k, D in enumerate(Ds)}
+    colours = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown")
+    gsl = sorted({q["chi_gsl"] for q in a})
+    for (D, g) in sorted({(q["D"], q["chi_gsl"]) for q in a}):
         pts = sorted((q["chi_gs"], nan(q["sigma_plat"])) for q in a if (q["D"], q["chi_gsl"]) == (D, g))
-        axa.plot(*zip(*pts), "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gsl}}$={g:g}")
+        axa.plot([x + offset[D] for x, _ in pts], [y for _, y in pts], marker[D], mfc="none", ms=5,
+                 color=colours[gsl.index(g) % len(colours)])
     xa = np.linspace(0.5, max(q["chi_gs"] for q in a) * 1.05, 200)
     if math.isfinite(fa[0]):
         axa.plot(xa, fa[0] * xa ** fa[1], "k-", lw=1.2, label=rf"fit {fa[0]:.3f} $\chi_{{gs}}^{{{fa[1]:.2f}}}$")
@@ -329,12 +356,15 @@ def _plot_4_7(results, png):
                  label=rf"coexistence, $\mathcal{{D}}$={lines['a']['D']:g}, $\chi_{{gsl}}$={lines['a']['chi_gsl']:g}")
     axa.axvspan(0, 0.5, color="0.9")
     axa.set(xlabel=r"$\chi_{gs}$", ylabel=r"$\bar\sigma_{plat}$", xlim=(0, xa[-1]), title="(a)")
-    axa.legend(fontsize=6)
-    groups_b = sorted({(q["D"], q["chi_gs"]) for q in b})
-    for (D, c_), c in zip(groups_b, shades(len(groups_b), "plasma")):
+    _legend_by_marker_and_colour(axa, Ds, marker, [(rf"$\chi_{{gsl}}$={g:g}", colours[k % len(colours)])
+                                                    for k, g in enumerate(gsl)])
+    gs = sorted({q["chi_gs"] for q in b})
+    for (D, c_) in sorted({(q["D"], q["chi_gs"]) for q in b}):
         pts = sorted((q["chi_gl"], nan(q["S_g_plat"]), nan(q["S_g_core"])) for q in b if (q["D"], q["chi_gs"]) == (D, c_))
-        axb.plot([t[0] for t in pts], [t[1] for t in pts], "x", color=c, label=rf"$\mathcal{{D}}$={D:g}, $\chi_{{gs}}$={c_:g}")
-        axb.plot([t[0] for t in pts], [t[2] for t in pts], "o", mfc="none", ms=4, color=c)
+        c = colours[gs.index(c_) % len(colours)]
+        x = [t[0] + 2.5 * offset[D] for t in pts]
+        axb.plot(x, [t[1] for t in pts], marker[D], mfc="none", ms=5, color=c)
+        axb.plot(x, [t[2] for t in pts], marker[D], ms=2.5, color=c)
     xb = np.linspace(2.0, max(q["chi_gl"] for q in b) * 1.05, 200)
     if math.isfinite(fb[0]):
         axb.plot(xb, 1 - fb[0] * xb ** fb[1], "k-", lw=1.2,
@@ -344,9 +374,10 @@ def _plot_4_7(results, png):
         axb.plot(*zip(*lines["b"]["x"]), color="tab:red", ls=":", lw=1.2,
                  label=rf"coexistence, $\mathcal{{D}}$={lines['b']['D']:g}, $\chi_{{gs}}$={lines['b']['chi_gs']:g}")
     axb.axvspan(0, 2.0, color="0.9")
-    axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$ (x: invaded region; o: its core)", xlim=(0, xb[-1]),
-            ylim=(0.6, 1.01), title="(b)")
-    axb.legend(fontsize=6)
+    axb.set(xlabel=r"$\chi_{gl}$", ylabel=r"$\bar S_g$ (hollow: invaded region; small filled: its core)",
+            xlim=(0, xb[-1]), ylim=(0.6, 1.01), title="(b)")
+    _legend_by_marker_and_colour(axb, Ds, marker, [(rf"$\chi_{{gs}}$={g:g}", colours[k % len(colours)])
+                                                    for k, g in enumerate(gs)], loc="lower right")
     save(fig, png)
     fit = lambda f, form, thesis=None: dict({"coefficient": f[0], "exponent": f[1], "form": form},
                                             **({"thesis": thesis} if thesis else {}))
