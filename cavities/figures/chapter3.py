@@ -33,12 +33,22 @@ FIG3_1_QUICK = dict(cells=48, t_end=1.5e-3, times=(0.0, 6e-4, 8e-4, 1e-3, 1.5e-3
                     set_values={"amplitude": 1e-3, "time_rtol": 0.3, "max_change": 0.5, "time_order": 1})
 
 
+#: the snapshots of the full Fig 3.1, in this run's opening window: the caption's t = 0.004,
+#: 0.006, 0.008 fall before (still uniform to the eye) and after it (already open and
+#: unchanged to t = 1), so they show no growth stage; here: the linear growth (0.0046), the
+#: damage switching on (0.00474), the first cavities opening (0.00478) and open (0.0048; the
+#: others follow one after another by 0.005), and t = 1
+FIG3_1_TIMES = (0.0, 0.0046, 0.00474, 0.00478, 0.0048, 1.0)
+#: one colour each, told apart in print (light grey: t = 0; black: t = 1)
+FIG3_1_COLOURS = ("0.65", "tab:blue", "tab:green", "tab:orange", "tab:red", "k")
+
+
 def _cases_3_1(quick):
     if quick:
         q = FIG3_1_QUICK
         return [Case("formation", "formation", q["set_values"], cells=q["cells"], t_end=q["t_end"],
                      times=q["times"])]
-    return [Case("formation", "formation", {}, cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0))]
+    return [Case("formation", "formation", {}, cells=500, t_end=1.0, times=FIG3_1_TIMES)]
 
 
 def _plot_3_1(results, png):
@@ -46,7 +56,7 @@ def _plot_3_1(results, png):
     r = results["formation"]
     p = Parameters(**r.meta["parameters"])
     fig, axes = plt.subplots(4, 1, figsize=(7, 8.5), sharex=True)
-    colours = shades(len(r.t), "viridis_r")
+    colours = (FIG3_1_COLOURS if len(r.t) <= len(FIG3_1_COLOURS) else shades(len(r.t), "viridis_r"))
     panels = (("phi_g", r"$\phi_g$", lambda f: f["phi_g"]), ("phi_s", r"$\phi_s$", lambda f: 1 - f["phi"]),
               ("d", r"$d$", lambda f: f["d"]), ("sigma", r"$\sigma'_{xx}$", lambda f: f["sigma"]))
     states = []
@@ -62,8 +72,12 @@ def _plot_3_1(results, png):
             ax.plot(r.x, get(snap), color=colours[i], lw=1.1, label=f"t = {t:g}")
     for ax, (_, label, _) in zip(axes, panels):
         ax.set_ylabel(label)
-    axes[0].legend(fontsize=7, ncol=5, loc="upper center", bbox_to_anchor=(0.5, 1.35))
-    axes[-1].set_xlabel("x")
+    axes[0].legend(fontsize=7, ncol=len(r.t), loc="upper center", bbox_to_anchor=(0.5, 1.35))
+    note = ""
+    if tuple(r.t) == FIG3_1_TIMES:
+        note = ("\nsnapshots inside this run's opening window (t = 0.0047-0.005: the cavities open one after"
+                "\nanother); the caption's t = 0.004, 0.006, 0.008 fall before and after it (docs/thesis-errata.md)")
+    axes[-1].set_xlabel("x" + note, fontsize=9)
     axes[-1].set_xlim(0, r.meta["domain"]["length"])
     save(fig, png)
     gas = [t["gas"] for t in r.meta["totals"]]
