@@ -136,37 +136,42 @@ def _plot_5_9(arrays, meta, png):
     d = arrays["delta"]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     a.plot(d, arrays["p_c"], "k-", lw=1.6, label=rf"toy, $M$ = {st['M_kPa']:g} kPa (App. D)")
-    a.plot(d, arrays["p_c_quotedM"], color="0.6", lw=1.2,
+    # not grey: the caption's grey is the experiments' mean p_c, which the text does not give
+    a.plot(d, arrays["p_c_quotedM"], color="tab:purple", ls="--", lw=1.2,
            label=rf"toy, $M$ = {st['M_quoted_kPa']:.2f} kPa (from quoted $\omega_c$)")
     a.plot(d, arrays["p_ce"], color="tab:orange", lw=0.8, label=r"toy $p_c^e$")
     th = arrays["thresholds"]
-    a.plot(th[1, 0], th[1, 2], "o", color="0.6", ms=4, label=r"grey: invasion onset $\delta_1$ (burst)")
+    a.plot(th[1, 0], th[1, 2], "o", color="tab:purple", ms=4, label=r"its invasion onset $\delta_1$ (burst)")
     a.axhline(meta["experiment_text"]["p_ce_0.48mm_kPa"], color="r", lw=1,
               label=r"experiment $p_c^e\sim$ 1 kPa (text)")
     a.set(xlabel=r"$\delta$", ylabel=r"$p_c$ (kPa)", xlim=(0, 0.3), ylim=(0, 1.5),
           title=r"(a) $r_b$ = 0.48 mm")
     a.legend(fontsize=7, loc="upper left")
+    a.text(0.99, 0.03, "no experimental p_c(delta) drawn:\nthe caption's mean (grey) and band\n"
+           "are not in the thesis text;\nonly p_c^e ~ 1 kPa is (red line)", transform=a.transAxes,
+           ha="right", va="bottom", fontsize=6.5, color="0.3")
     b.plot(arrays["omega"], arrays["normalised_p_ce"], color="tab:blue", lw=1.6, label="(5.3)")
     b.plot(arrays["scan_omega"], arrays["scan_p_ce"], "o", color="tab:blue", mfc="none", ms=4,
            label=r"extended model, $\tau$ scan")
     labels = meta["labels"]
     for w, w_calc, lab in zip(arrays["omega_quoted"], arrays["omega_computed"], labels):
-        if w <= 1:
-            b.plot(w, toy.normalised_entry_pressure(w), "rx", ms=8)
-            b.annotate(lab, (w, toy.normalised_entry_pressure(w)),
-                       textcoords="offset points", xytext=(-25, 6), fontsize=7, color="r")
+        if w <= 1:  # the text quotes omega_c, not the measured p_c^e: a tick, not a data point
+            b.axvline(w, color="r", ls=":", lw=0.8, ymax=0.12)
+            b.annotate(lab, (w, 0.93), textcoords="offset points", xytext=(3, 0), fontsize=7, color="r")
         else:
             b.annotate(rf"{lab}: $\omega_c$ = {w:g}, clogs", (1.02, 1.1), fontsize=7, color="r")
         b.plot(w_calc, toy.normalised_entry_pressure(w_calc), "s", color="0.4", mfc="none", ms=5)
     p48 = meta["experiment_text"]["p_ce_0.48mm_kPa"] / st["p_ce0_kPa"]
     b.plot(arrays["omega_quoted"][1], p48, "r+", ms=10, label=r"0.48 mm: $\sim$1 kPa / $p_c^{e,0}$")
-    b.plot([], [], "rx", label=r"quoted $\omega_c$ on (5.3)")
+    b.plot([], [], "r:", label=r"quoted $\omega_c$ (its $p_c^e$ is not quoted)")
     b.plot([], [], "s", color="0.4", mfc="none", label=r"$\omega_c$ from App. D / §5.3.4 values")
     b.axvline(1.0, color="k", ls="--", lw=1)
     b.axhline(1.0, color="k", ls=":", lw=1)
     b.set(xlabel=r"$\omega_c$", ylabel=r"$p_c^e / p_c^{e,0}$", xlim=(0, 1.5), ylim=(0.9, 2.1),
           title="(b) entry pressure vs clogging number")
     b.legend(fontsize=7, loc="upper left")
+    b.text(0.99, 0.45, "experimental p_c^e\nin the text: only\n~1 kPa at 0.48 mm (+)", transform=b.transAxes,
+           ha="right", va="bottom", fontsize=6.5, color="0.3")
     save(fig, png)
     th = arrays["thresholds"]
     return {"omega_quoted": arrays["omega_quoted"].tolist(),
