@@ -100,6 +100,14 @@ FIG3_2_QUICK = dict(cells=64, t_end=0.05, D=(0.05, 4.0), chi_gs=(0.5, 4.0),
                                 "time_order": 1})
 
 
+#: the symbol of a Fig 3.2 run's simulated state, on its panel and on Fig 3.7 (the colours of
+#: the reduced model's classes)
+SIMULATED_STATE_MARKER = {"cavities": ("o", COLOURS["cavity"]), "pore-bubbles": ("s", COLOURS["pore-bubble"]),
+                          "mixed": ("D", "0.6"), "uniform": ("^", COLOURS["homogeneous"])}
+#: the reduced model's class that a simulated state corresponds to
+SIMULATED_AS_REDUCED = {"cavities": "cavity", "pore-bubbles": "pore-bubble", "uniform": "homogeneous"}
+
+
 def _grid_3_2(quick):
     q = FIG3_2_QUICK if quick else FIG3_2
     return tuple(q[k] if q[k] is not None else FIG3_2_GRID[k] for k in ("D", "chi_gs"))
@@ -132,6 +140,8 @@ def _plot_3_2(results, png):
         ax = axes[i, j]
         ax.plot(r.x, r["phi_g"][-1], color="tab:red", lw=0.9)
         ax.plot(r.x, 1 - r["phi"][-1], color="tab:blue", lw=0.9)
+        mk, colour = SIMULATED_STATE_MARKER.get(diag.state, ("x", "k"))  # the symbol Fig 3.7 marks it with
+        ax.plot(0.93, 0.88, mk, color=colour, mec="k", ms=6, transform=ax.transAxes)
         ax.text(0.02, 0.96, diag.state, transform=ax.transAxes, fontsize=7, va="top",
                 bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
         points.append(dict(D=p["D"], chi_gs=p["chi_gs"], state=diag.state, count=len(diag.regions),
@@ -148,7 +158,8 @@ def _plot_3_2(results, png):
     for ax in axes.flat:
         ax.set(xlim=(0, rs[0].meta["domain"]["length"]), ylim=(0, 1))
         ax.tick_params(labelsize=6)
-    fig.suptitle(rf"$\phi_g$ (red) and $\phi_s$ (blue) at t = {rs[0].t[-1]:g}", fontsize=9)
+    fig.suptitle(rf"$\phi_g$ (red) and $\phi_s$ (blue) at t = {rs[0].t[-1]:g}; the symbol of each run's state "
+                 "(green circle: cavities, gold square: pore-bubbles) is the one Fig 3.7 marks it with", fontsize=9)
     save(fig, png)
     points.sort(key=lambda q: (q["D"], q["chi_gs"]))
     return {"points": points, "D": Ds, "chi_gs": chis}
@@ -438,25 +449,38 @@ def _plot_3_7(arrays, meta, png):
     D, chi, state = arrays["D"], arrays["chi_gs"], arrays["state"]
     names = list(reduced.STATE_CODES)
     cmap = ListedColormap([COLOURS[n] for n in names])
-    fig, ax = plt.subplots(figsize=(6.5, 4.8))
+    fig, ax = plt.subplots(figsize=(8.6, 4.8))
     ax.pcolormesh(D, chi, state, cmap=cmap, vmin=-0.5, vmax=len(names) - 0.5, shading="nearest", alpha=0.35)
+    artefact = state == reduced.STATE_CODES["solid-rich"]
+    if artefact.any():  # not a state of §3.3: hatched over, and named so in the legend
+        ax.contourf(D, chi, artefact.astype(float), levels=[0.5, 1.5], colors="none", hatches=["///"])
     diff = np.where(np.isfinite(arrays["diff"]), arrays["diff"], np.nan)
     ax.contour(D, chi, diff, levels=[0.0], colors="purple", linewidths=2)
     sim = meta.get("simulation_points")
+    reduced_at = {(float(d), float(c)): names[int(k)]
+                  for d, c, k in zip(arrays["points_D"], arrays["points_chi_gs"], arrays["points_state"])}
     if sim:
-        for q in sim:
-            filled = q["state"] != "cavities"  # diagnostics state of the Fig 3.2 run
-            ax.plot(q["D"], q["chi_gs"], "o", ms=7, mec="k", mfc="k" if filled else "none")
+        for q in sim:  # the symbols of Fig 3.2's panels: the simulated state of each run
+            mk, colour = SIMULATED_STATE_MARKER.get(q["state"], ("x", "k"))
+            ax.plot(q["D"], q["chi_gs"], mk, color=colour, ms=8, mec="k")
+            if reduced_at.get((q["D"], q["chi_gs"])) != SIMULATED_AS_REDUCED.get(q["state"]):
+                ax.plot(q["D"], q["chi_gs"], "o", ms=15, mfc="none", mec="r", mew=1.2)
     else:
         ax.plot(arrays["points_D"], arrays["points_chi_gs"], "kx", ms=7, label="Fig 3.2 runs")
     for n in names:
         if (state == reduced.STATE_CODES[n]).any():
-            ax.plot([], [], "s", color=COLOURS[n], alpha=0.5, label=n)
+            label = "solid-rich: artefact of (3.11)" if n == "solid-rich" else f"{n} (reduced model)"
+            ax.plot([], [], "s", color=COLOURS[n], alpha=0.5, label=label)
     ax.plot([], [], color="purple", label="cavity = pore-bubble")
+    if sim:
+        for st, (mk, colour) in SIMULATED_STATE_MARKER.items():
+            if any(q["state"] == st for q in sim):
+                ax.plot([], [], mk, color=colour, mec="k", ms=7, label=f"Fig 3.2 run: {st}")
+        ax.plot([], [], "o", ms=11, mfc="none", mec="r", label="run and reduced model differ")
     ax.set(xscale="log", xlabel=r"$\mathcal{D}$", ylabel=r"$\chi_{gs}$",
            title=rf"$\bar\phi_s$={meta['settings']['phi_s_bar']}, $\bar\phi_g$={meta['settings']['phi_g_bar']},"
                  rf" $\phi_l^b$={meta['settings']['phi_l_b']}")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # outside: hides no point
     save(fig, png)
     cross = {}
     for c in (1.0, 2.0, 3.0, 4.0):
