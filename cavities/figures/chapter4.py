@@ -391,7 +391,12 @@ def _plot_4_7(results, png):
 
 
 # -- Figs 4.5, 4.6 (reduced model) -----------------------------------------------
-FIG4_5_DELTAS = (0.12, 0.24, 0.28)
+#: Fig 4.5's piston positions: the thesis's 0.12, 0.24, 0.28 in our model give no meta-stable
+#: pore-bubble yet (an inflection at 0.24; the cavity still global at 0.28), since its
+#: pore-bubble branch appears at delta = 0.256 and becomes global at 0.302 (Fig 4.6); the same
+#: three stages are at 0.12 (cavity only), 0.28 (pore-bubble meta-stable) and 0.32 (global)
+FIG4_5_DELTAS = (0.12, 0.28, 0.32)
+FIG4_5_THESIS_DELTAS = (0.12, 0.24, 0.28)
 #: phi_l^b for §4.2; no value is given there, we keep that of Fig 3.7
 FIG4_PHI_L_B = 0.01
 DELTA_G0 = 0.18
@@ -439,23 +444,32 @@ def _plot_4_5(arrays, meta, png):
         sb, gb = arrays[f"means_{k}"]
         top, bot = axes[0, k], axes[1, k]
         top.plot(g, F, color="turquoise", lw=2)
-        top.plot(arrays[f"min_phi_g_b_{k}"], arrays[f"min_F_{k}"], "ko")
+        art = arrays[f"min_state_{k}"] == reduced.STATE_CODES["solid-rich"]  # the artefact of (3.11)
+        top.plot(arrays[f"min_phi_g_b_{k}"][~art], arrays[f"min_F_{k}"][~art], "ko")
+        top.plot(arrays[f"min_phi_g_b_{k}"][art], arrays[f"min_F_{k}"][art], "o", mfc="none", mec="0.5")
         finite = F[np.isfinite(F)]
         lo, hi = np.min(arrays[f"min_F_{k}"]), np.percentile(finite, 60)
+        hi = max(hi, np.max(arrays[f"min_F_{k}"]) + 0.15 * (hi - lo))  # every minimum inside the axes
         top.set_ylim(lo - 0.1 * (hi - lo), hi)
         top.set_yticklabels([])
         top.set_title(rf"$\delta$ = {d:g}: $\bar\phi_s$={sb:.3f}, $\bar\phi_g$={gb:.3f}", fontsize=9)
         bot.plot(g, R, color="hotpink", lw=2)
         bot.plot(g, np.minimum(gb / g, 1.0), "k--", lw=1)
-        bot.plot(arrays[f"min_phi_g_b_{k}"], arrays[f"min_R_{k}"], "ko")
+        bot.plot(arrays[f"min_phi_g_b_{k}"][~art], arrays[f"min_R_{k}"][~art], "ko")
+        bot.plot(arrays[f"min_phi_g_b_{k}"][art], arrays[f"min_R_{k}"][art], "o", mfc="none", mec="0.5")
         bot.set(xlabel=r"$\phi_g^b$", ylim=(0, 1))
         summary[f"{d:g}"] = [dict(state=names[int(c)], phi_g_b=float(x), R=float(r), F_T=float(f))
                              for c, x, r, f in zip(arrays[f"min_state_{k}"], arrays[f"min_phi_g_b_{k}"],
                                                    arrays[f"min_R_{k}"], arrays[f"min_F_{k}"])]
     axes[0, 0].set_ylabel(r"min$_\mathcal{R}\ \mathfrak{F}_T$")
     axes[1, 0].set_ylabel(r"$\mathcal{R}$")
+    fig.suptitle("our model's pore-bubble minimum appears at delta = 0.256 and is global from 0.302 (Fig 4.6), "
+                 "so the thesis's delta = 0.12, 0.24, 0.28\nshow no meta-stable pore-bubble here: the same "
+                 "stages are at " + ", ".join(f"{d:g}" for d in deltas) + " (black dots: local minima; grey open: the "
+                 "'solid-rich' artefact of (3.11))",
+                 fontsize=8)
     save(fig, png)
-    return {"minima": summary}
+    return {"minima": summary, "thesis_deltas": list(FIG4_5_THESIS_DELTAS)}
 
 
 # -- Fig 4.6 ---------------------------------------------------------------------
