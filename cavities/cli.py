@@ -68,6 +68,20 @@ def _cells(text):
     raise ParameterError(f"--cells expects N or NXxNY (whole numbers), got {text!r}")
 
 
+def add_figure_options(ap, out="figures"):
+    """The options of making figures, shared by ``cavities figure`` and ``runs/chapterN.py``."""
+    ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
+    ap.add_argument("--out", default=out)
+    ap.add_argument("--quiet", action="store_true")
+    ap.add_argument("--cases", nargs="+", metavar="PATTERN",
+                    help="compute only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
+                         "plot from all the figure's cases on disk")
+    ap.add_argument("--workers", type=int, metavar="N",
+                    help="processes for the simulation sweeps (default: one per core)")
+    ap.add_argument("--format", nargs="+", default=[], metavar="FMT",
+                    help="also write the figure as pdf and/or svg (the PNG is always written)")
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="cavities", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -90,16 +104,7 @@ def build_parser():
     r.add_argument("--quiet", action="store_true", help="no progress line")
     f = sub.add_parser("figure", help="compute (if needed) and plot a thesis figure")
     f.add_argument("id")
-    f.add_argument("--quick", action="store_true", help="low-resolution preview")
-    f.add_argument("--out", default="figures")
-    f.add_argument("--quiet", action="store_true")
-    f.add_argument("--cases", nargs="+", metavar="PATTERN",
-                   help="compute only the cases whose names match these shell patterns; "
-                        "plot from all the figure's cases on disk")
-    f.add_argument("--workers", type=int, metavar="N",
-                   help="processes for the simulation sweep (default: one per core)")
-    f.add_argument("--format", nargs="+", default=[], metavar="FMT",
-                   help="also write the figure as pdf and/or svg (the PNG is always written)")
+    add_figure_options(f)
     p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
     p.add_argument("id")
     p.add_argument("--quick", action="store_true")

@@ -174,11 +174,15 @@ def grid_shape(cells):
 
 class Grid2DDomain(Domain):
     """A rectangle [0, L] x [0, ny L/nx] of square cells (``cells`` = (nx, ny), or one number
-    for a square); flow direction x."""
+    for a square); flow direction x.  Subclasses name the FiPy grid (``grid``)."""
 
-    def __init__(self, mesh, length, shape):
-        super().__init__(mesh, length)
-        self.shape = shape
+    grid = fp.Grid2D
+
+    def __init__(self, cells, length=1.0):
+        nx, ny = grid_shape(cells)
+        check("length", length, Range(0.0, np.inf, open_lo=True))
+        self.shape = (nx, ny)
+        super().__init__(self.grid(nx=nx, ny=ny, dx=length / nx, dy=length / nx), length)
 
     @property
     def width(self):
@@ -188,8 +192,7 @@ class Grid2DDomain(Domain):
         """The plain (non-periodic) grid with this one's cells in the same order: its vertices
         and cell-vertex lists draw and export the cells (a periodic grid's wrap across the domain)."""
         nx, ny = self.shape
-        dx = self.length / nx
-        return fp.Grid2D(nx=nx, ny=ny, dx=dx, dy=dx)
+        return fp.Grid2D(nx=nx, ny=ny, dx=self.length / nx, dy=self.length / nx)
 
     def describe(self):
         return dict(super().describe(), shape=list(self.shape), width=self.width)
@@ -200,12 +203,7 @@ class Periodic2D(Grid2DDomain):
 
     kind = "periodic-2d"
     periodic = True
-
-    def __init__(self, cells, length=1.0):
-        nx, ny = grid_shape(cells)
-        check("length", length, Range(0.0, np.inf, open_lo=True))
-        dx = length / nx
-        super().__init__(fp.PeriodicGrid2D(nx=nx, ny=ny, dx=dx, dy=dx), length, (nx, ny))
+    grid = fp.PeriodicGrid2D
 
 
 class Bounded2D(Grid2DDomain):
@@ -213,12 +211,6 @@ class Bounded2D(Grid2DDomain):
     (the 2D version of :class:`Bounded1D`)."""
 
     kind = "bounded-2d"
-
-    def __init__(self, cells, length=1.0):
-        nx, ny = grid_shape(cells)
-        check("length", length, Range(0.0, np.inf, open_lo=True))
-        dx = length / nx
-        super().__init__(fp.Grid2D(nx=nx, ny=ny, dx=dx, dy=dx), length, (nx, ny))
 
 
 def periodic(cells, length=1.0):

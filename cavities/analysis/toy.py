@@ -32,6 +32,7 @@ import numpy as np
 from scipy import optimize
 
 from ..parameters import NON_NEGATIVE, OPEN_UNIT, POSITIVE, ParameterError, Range, check
+from ..results import finite_or_none
 
 #: branch codes in the solutions
 PRE_INVASION, INVASION, POST_COLLAPSE, UNDEFINED = 0, 1, 2, -1
@@ -514,9 +515,7 @@ def delta_grid(quick):
 
 def sample_at(delta, y, at):
     """y at the grid point delta == at (the grids contain the sample points exactly)."""
-    i = int(np.argmin(np.abs(delta - at)))
-    v = float(y[i])
-    return v if np.isfinite(v) else None
+    return finite_or_none(float(y[int(np.argmin(np.abs(delta - at)))]))
 
 
 def extended_sweep(delta, base, name, values):

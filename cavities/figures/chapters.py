@@ -4,8 +4,10 @@ from __future__ import annotations
 import os
 import sys
 
-from . import pipeline, style
-from .pipeline import AnalyticFigure, compute_together, make
+from ..cli import add_figure_options
+from ..parameters import ParameterError
+from . import pipeline
+from .pipeline import AnalyticFigure, check_formats, compute_together, make
 
 
 
@@ -20,27 +22,19 @@ CHAPTERS = {
 
 def chapter_main(chapter, argv=None, out="figures"):
     """The body of ``runs/chapterN.py``: make each figure of the chapter
-    (``--quick``, ``--out``, ``--quiet``, ``--only``, ``--cases``, ``--workers``)."""
+    (``--quick``, ``--out``, ``--quiet``, ``--only``, ``--cases``, ``--workers``, ``--format``)."""
     import argparse
     import time
     fig_ids = CHAPTERS[chapter]
     ap = argparse.ArgumentParser(
         description=f"Regenerate the computed figures of thesis Chapter {chapter}: {', '.join(fig_ids)}.")
-    ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
-    ap.add_argument("--out", default=out)
-    ap.add_argument("--quiet", action="store_true")
+    add_figure_options(ap, out)
     ap.add_argument("--only", nargs="*", metavar="ID", help="only these figures")
-    ap.add_argument("--cases", nargs="+", metavar="PATTERN",
-                    help="only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
-                         "the figure is plotted from all its cases on disk")
-    ap.add_argument("--workers", type=int, metavar="N",
-                    help="processes for the simulation sweeps (default: one per core)")
-    ap.add_argument("--format", nargs="+", default=[], metavar="FMT",
-                    help="also write each figure as pdf and/or svg (the PNG is always written)")
     args = ap.parse_args(argv)
-    bad = [f for f in args.format if f != "png" and f not in style.VECTOR_FORMATS]
-    if bad:
-        ap.error(f"--format {bad[0]}: allowed: png, {', '.join(style.VECTOR_FORMATS)}")
+    try:
+        check_formats(args.format)
+    except ParameterError as err:
+        ap.error(str(err))
     if args.workers is not None and args.workers < 1:
         ap.error(f"--workers {args.workers}: allowed range is a whole number >= 1")
     for fig_id in args.only or fig_ids:
