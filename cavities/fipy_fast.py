@@ -601,8 +601,10 @@ class SchurAMGSolver(LinearLUSolver):
     ``lu_after_failure`` solves (``stats`` counts them)."""
 
     rtol = 1e-10
-    restart = 80
-    maxiter = 1
+    restart = 60
+    #: restart cycles: scipy's GMRES stops a cycle when the preconditioned residual is small and
+    #: checks the true one only at its end, so one cycle often ends a hair above rtol
+    maxiter = 4
     reuse = 0.2
     #: after a solve GMRES did not converge on, this many solves go straight to LU
     lu_after_failure = 8

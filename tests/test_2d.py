@@ -136,7 +136,9 @@ def test_a_2d_run_writes_a_movie_of_its_snapshots(tmp_path):
 def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     """GMRES on the exact Schur complement with the factored AMG preconditioner
     (``--solver schur-amg``): the gas-liquid run of LU, same steps, fields to 1e-7 (GMRES's
-    rtol 1e-10 on each solve, against the sweeps' 1e-6); on the three-field Darcy system it hands
+    rtol 1e-10 on each solve, against the sweeps' 1e-6), every solve by GMRES through the spinodal
+    stage (one restart cycle alone ended a hair above rtol and fell to LU on 38 of these 44 solves,
+    until 2026-12-21); on the three-field Darcy system it hands
     the solve to LU (the same run to round-off); the default from 200^2 cells on."""
     from cavities import fipy_fast, solvers
     kw = dict(cells=(32, 32), t_end=1e-4, times=(0.0, 1e-4), progress=False, set_values={"Gamma": 4e-3})
@@ -146,6 +148,7 @@ def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     amg = runner.run("gas-liquid", solver=amg_solver, **kw)
     assert amg.meta["solver"] == "SchurAMGSolver" and amg.meta["stats"]["steps"] == lu.meta["stats"]["steps"]
     assert amg_solver.stats["iterations"] > 0
+    assert amg_solver.stats["lu_fallbacks"] == 0 and amg_solver.stats["lu_direct"] == 0
     assert np.abs(lu["phi_g"][-1] - lu["phi_g"][0]).max() > 1e-3
     np.testing.assert_allclose(amg["phi_g"], lu["phi_g"], rtol=0, atol=1e-7)
     kw = dict(cells=(16, 16), t_end=0.005, times=(0.0, 0.005), progress=False, set_values={"Gamma_prime": 4e-3})
