@@ -637,15 +637,25 @@ class DarcyTwoPhaseModel(Model):
     def local_energy(self):
         return physics.rigid_mixing_energy(np.asarray(self.S.value), self.chi_prime)
 
+    def _outlet_fluxes(self):
+        """(gas, liquid) volume fluxes per unit porosity through each outlet face, as the
+        discrete fluxes of the FiPy terms give them: A_f M(S_P) (p_P - 0)/d_P (no capillary
+        flux at p = 0 faces), with P the cell beside the face."""
+        c = self.outlet_cells
+        m = physics.darcy_mobilities(np.asarray(self.S.value)[c], self.params.Mr)
+        drop = self._outlet_conductance * np.asarray(self.p.value)[c]
+        return m["gas"][0] * drop, m["liquid"][0] * drop
+
+    def outlet_saturation(self):
+        """S_g in the cells beside the outlet (empty for a closed medium)."""
+        return np.asarray(self.S.value)[self.outlet_cells]
+
     def outflow(self):
-        """(gas, all fluid) volume rates per unit porosity through the outlet, as the discrete
-        fluxes of the FiPy terms give them: sum A_f M(S_P) (p_P - 0)/d_P (no capillary flux)."""
+        """(gas, all fluid) volume rates per unit porosity through the outlet."""
         if not self.outlet_cells.size:
             return 0.0, 0.0
-        S = np.asarray(self.S.value)[self.outlet_cells]
-        drop = self._outlet_conductance * np.asarray(self.p.value)[self.outlet_cells]
-        m = physics.darcy_mobilities(S, self.params.Mr)
-        return float(np.sum(m["gas"][0] * drop)), float(np.sum(m["total"][0] * drop))
+        gas, liquid = self._outlet_fluxes()
+        return float(np.sum(gas)), float(np.sum(gas + liquid))
 
     def injection(self):
         """(gas, all fluid) volume rates per unit porosity of the sources."""
@@ -671,9 +681,8 @@ class DarcyTwoPhaseModel(Model):
         power = float(np.sum(V * ((mu + p) * self.gas_source + p * (self.total_source - self.gas_source))))
         if self.outlet_cells.size:
             c = self.outlet_cells
-            m = physics.darcy_mobilities(np.asarray(self.S.value)[c], self.params.Mr)
-            drop = self._outlet_conductance * p[c]
-            power -= float(np.sum(m["gas"][0] * drop * (p[c] + mu[c]) + m["liquid"][0] * drop * p[c]))
+            gas, liquid = self._outlet_fluxes()
+            power -= float(np.sum(gas * (p[c] + mu[c]) + liquid * p[c]))
         return power
 
     def fields(self):

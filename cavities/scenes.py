@@ -276,8 +276,8 @@ class Breakthrough(Tracker):
 
     def after_step(self, stepper, info):
         self._record(stepper, info.dt)
-        m = stepper.model
-        S_out = np.asarray(m.S.value)[m.outlet_cells] if m.outlet_cells.size else np.zeros(1)
+        S_out = stepper.model.outlet_saturation()
+        S_out = S_out if S_out.size else np.zeros(1)
         arrived = S_out.max() > 0.5 if self.fluid == "gas" else S_out.min() < 0.5
         broke = self.reached is None and arrived
         if broke:
