@@ -128,7 +128,8 @@ def main(argv=None):
     summary = {"cells": args.cells, "t_end": args.t_end, "F0": csv.rows[0][1], "F": {f"{k:g}": v for k, v in F.items()},
                "F_end": csv.rows[-1][1], "mean_c_start": mean0, "mean_c_end": mass, "steps": stepper.stats.steps,
                "sweeps": stepper.stats.sweeps, "rejected": stepper.stats.rejected, "wall_time": wall,
-               "solver": type(stepper.solver).__name__, "time_rtol": args.time_rtol, "tol": args.tol,
+               "solver": type(stepper.solver).__name__, "solver_stats": dict(getattr(stepper.solver, "stats", {})),
+               "time_rtol": args.time_rtol, "tol": args.tol,
                "energy_never_rose": bool(np.all(np.diff([r[1] for r in csv.rows]) <= 1e-9 * abs(csv.rows[0][1])))}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)

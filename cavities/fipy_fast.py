@@ -577,6 +577,20 @@ class SymmetricOrderLUSolver(LinearLUSolver):
         return x
 
 
+def factored_cahn_hilliard_preconditioner(Acc, G, Hneg, W):
+    """The two second-order M-matrices E_1 = sqrt(D W) + s G and E_2 = sqrt(D W) + kappa K/s
+    whose product E_1 W^-1 E_2 approximates the Schur complement of a Cahn-Hilliard pair
+    (:class:`SchurAMGSolver`), from its blocks: Acc (D + Newton terms), G (the mobility stiffness),
+    Hneg (-(kappa K + f'' W)) and the diagonal W.  G and kappa K enter with zero row sums (their
+    Laplacian parts), so f'' and the Newton terms are left out."""
+    kK = -(Hneg - sp.diags(Hneg.diagonal()))               # kappa K's off-diagonal part ...
+    kK = (kK - sp.diags(np.asarray(kK.sum(axis=1)).ravel())).tocsr()  # ... with zero row sums
+    Gs = (G - sp.diags(np.asarray(G.sum(axis=1)).ravel())).tocsr()    # G with zero row sums
+    root = np.sqrt(np.abs(Acc.diagonal()) * W)
+    s = np.sqrt(max(kK.diagonal().mean(), 1e-300) / max(Gs.diagonal().mean(), 1e-300))
+    return (sp.diags(root) + s * Gs).tocsr(), (sp.diags(root) + kK / s).tocsr()
+
+
 class SchurAMGSolver(LinearLUSolver):
     """GMRES with an algebraic-multigrid preconditioner for a coupled Cahn-Hilliard pair on a
     mesh of dimension > 1 (``--solver schur-amg``): the system of one conserved field c and its
@@ -638,12 +652,7 @@ class SchurAMGSolver(LinearLUSolver):
         S = (Acc - G @ sp.diags(Winv) @ Hneg).tocsr()
         r_c, r_mu = b[:n], b[n:]
         rhs = r_c - G @ (Winv * r_mu)
-        kK = -(Hneg - sp.diags(Hneg.diagonal()))               # kappa K's off-diagonal part ...
-        kK = (kK - sp.diags(np.asarray(kK.sum(axis=1)).ravel())).tocsr()  # ... with zero row sums
-        Gs = (G - sp.diags(np.asarray(G.sum(axis=1)).ravel())).tocsr()    # G with zero row sums
-        root = np.sqrt(np.abs(Acc.diagonal()) * W)
-        s = np.sqrt(max(kK.diagonal().mean(), 1e-300) / max(Gs.diagonal().mean(), 1e-300))
-        E1, E2 = (sp.diags(root) + s * Gs).tocsr(), (sp.diags(root) + kK / s).tocsr()
+        E1, E2 = factored_cahn_hilliard_preconditioner(Acc, G, Hneg, W)
         h1, h2 = self._hierarchies(E1, E2)
         precondition = LinearOperator((n, n), matvec=lambda r: h2.solve(W * h1.solve(r, maxiter=1, tol=1e-30),
                                                                             maxiter=1, tol=1e-30))

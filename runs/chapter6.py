@@ -1,5 +1,6 @@
-"""Figures beyond the thesis (its §6.1.1 future work): 2D injection into a rigid medium
-(fig2d_injection).
+"""Figures beyond the thesis, in 2D: Fig 2.4's gas-liquid separation on a periodic square
+(fig2d_spinodal, 256^2, about 7 min on one core) and its §6.1.1 future work, injection into a
+rigid medium (fig2d_injection, 7 runs at 64^2, about 6 min).
 
     python runs/chapter6.py            # default resolution, into figures/
     python runs/chapter6.py --quick    # low-resolution preview, into figures/quick/

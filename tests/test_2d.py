@@ -156,3 +156,65 @@ def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     np.testing.assert_allclose(b["S_g"], a["S_g"], rtol=0, atol=1e-12)
     assert type(solvers.default_solver(dim=2, cells=256 * 256)).__name__ == "SchurAMGSolver"
     assert type(solvers.default_solver(dim=2, cells=128 * 128)).__name__ == "SymmetricOrderLUSolver"
+
+
+def test_interface_length_of_a_circle_across_the_periodic_seam_and_of_stripes():
+    """The contour length that measures coarsening: a circle of radius 0.2 centred near the
+    corner of a periodic unit square (so cut by both seams) has length 2 pi 0.2 to 1e-4;
+    two periods of stripes have length 4."""
+    from cavities.analysis.coarsening import grid_shape, interface_length
+    n = 128
+    h = 1.0 / n
+    X, Y = np.meshgrid((np.arange(n) + 0.5) * h, (np.arange(n) + 0.5) * h)
+    r = np.hypot((X - 0.02 + 0.5) % 1 - 0.5, (Y - 0.01 + 0.5) % 1 - 0.5)
+    circle = 0.5 * (1 - np.tanh((r - 0.2) / 0.02))
+    assert grid_shape(np.column_stack([X.ravel(), Y.ravel()])) == (n, n)
+    assert interface_length(circle.ravel(), (n, n), h) == pytest.approx(2 * np.pi * 0.2, rel=1e-4)
+    stripes = 0.5 * (1 + np.sin(4 * np.pi * X))
+    assert interface_length(stripes.ravel(), (n, n), h) == pytest.approx(4.0, rel=1e-12)
+
+
+def _check_spinodal_summary(s):
+    lo, hi = s["binodal"]
+    assert s["energy_never_rose"] and s["mass_drift"] < 1e-6
+    # the bulk phases sit at the binodal (the histogram's peaks, bins of 0.0025), to the shift
+    # mu/f'' of potentials not yet uniform while the domains coarsen (0.006 at 256^2, t = 1e-3)
+    assert abs(s["peak_liquid"] - lo) < 0.008 and abs(s["peak_gas"] - hi) < 0.008
+    # after the spinodal stage (the longest interface) the domains coarsen: the interface
+    # shortens at every snapshot, the size grows between t^(1/4) and t^(1/3) (0.2-0.4 allowed)
+    k = s["times"].index(s["coarsening_from"])
+    assert 0 < k < len(s["times"]) - 2
+    assert np.all(np.diff(s["interface_per_area"][k:]) < 0)
+    assert 0.2 < s["growth_exponent"] < 0.4
+    # the gas's share of the area is the lever rule's (the interfaces cut it a little)
+    assert s["gas_fraction_of_area"] == pytest.approx((0.55 - lo) / (hi - lo), abs=0.03)
+
+
+def test_quick_2d_spinodal_figure(tmp_path):
+    """The quick fig2d_spinodal (48^2, Gamma = 2e-3): the binodal reached in the bulk, gas
+    conserved, the energy falling at every step, coarsening after the spinodal stage;
+    re-plotting gives the same numbers."""
+    import json
+    from cavities import figures
+    png = figures.make("fig2d_spinodal", str(tmp_path), quick=True, progress=False)
+    assert os.path.getsize(png) > 10_000
+    s = json.load(open(os.path.join(tmp_path, "quick", "fig2d_spinodal.json")))
+    _check_spinodal_summary(s)
+    figures.replot("fig2d_spinodal", os.path.join(tmp_path, "quick"), quick=True)
+    assert json.load(open(os.path.join(tmp_path, "quick", "fig2d_spinodal.json"))) == s
+
+
+def test_the_committed_2d_spinodal_figure(tmp_path):
+    """figures/fig2d_spinodal.json (256^2, the thesis's Fig 2.4 parameters), re-plotted from
+    its committed run: the same checks as the quick one, and the same numbers again."""
+    import json
+    import shutil
+    from cavities import figures
+    repo = os.path.join(os.path.dirname(__file__), "..")
+    s = json.load(open(os.path.join(repo, "figures", "fig2d_spinodal.json")))
+    assert s["cells"] == [256, 256]
+    _check_spinodal_summary(s)
+    shutil.copytree(os.path.join(repo, "figures", "data", "fig2d_spinodal"),
+                    os.path.join(tmp_path, "data", "fig2d_spinodal"))
+    figures.replot("fig2d_spinodal", str(tmp_path))
+    assert json.load(open(os.path.join(tmp_path, "fig2d_spinodal.json"))) == s

@@ -1,16 +1,99 @@
-"""Beyond the thesis (§6.1.1, §5.2): gas injected at the centre of a rigid medium saturated
-with the wetting liquid, in 2D with the pressure solved (scene ``injection``), in a homogeneous
-medium and in media whose chi' is a random field of given spread and correlation length."""
+"""Beyond the thesis (§6.1.1, §5.2), in 2D: the gas-liquid separation of Fig 2.4 on a periodic
+square (spinodal decomposition, then coarsening), and gas injected at the centre of a rigid
+medium saturated with the wetting liquid with the pressure solved (scene ``injection``), in a
+homogeneous medium and in media whose chi' is a random field of given spread and correlation
+length."""
 from __future__ import annotations
 
 import numpy as np
 
 from .. import physics
+from ..parameters import Parameters
+from ..analysis.coarsening import domain_sizes, growth_exponent
 from ..analysis.fronts import RaySampler
 from ..sweep import Case
 from .fields2d import draw_cells
 from .pipeline import Figure, register
 from .style import save, shades
+
+#: the 2D Fig 2.4: the thesis's parameters (preset fig2_4: Mr = 50, chi_gl = 3.5, Gamma = 2e-4,
+#: phi_g 0.55 +- 0.01) on 256^2 cells (sqrt(Gamma) = 3.6 cells) to t = 1e-3; the quick one on
+#: 48^2 with Gamma = 2e-3 (2.1 cells), whose slower spinodal stage takes ten times as long
+_SPINODAL_TIMES = (0.0, 1e-5, 2e-5, 4e-5, 1e-4, 2e-4, 4e-4, 1e-3)
+FIG2D_SPINODAL = dict(cells=(256, 256), set_values={}, times=_SPINODAL_TIMES)
+FIG2D_SPINODAL_QUICK = dict(cells=(48, 48), set_values={"Gamma": 2e-3}, times=tuple(10 * t for t in _SPINODAL_TIMES))
+
+
+def _cases_spinodal(quick):
+    q = FIG2D_SPINODAL_QUICK if quick else FIG2D_SPINODAL
+    return [Case("gas-liquid-2d", "gas-liquid", dict(q["set_values"]), cells=q["cells"], t_end=q["times"][-1],
+                 times=q["times"], precision="single")]
+
+
+def _plot_spinodal(results, png):
+    import matplotlib.pyplot as plt
+    r = results["gas-liquid-2d"]
+    p = Parameters(**r.meta["parameters"])
+    lo, hi = physics.gas_liquid_binodal(p)
+    per_area, size = domain_sizes(r)
+    onset = int(np.argmax(per_area))  # the spinodal stage ends where the interface is longest
+    t, phi = r.t, r["phi_g"]
+    exponent = growth_exponent(t, size, t[onset + 1], t[-1]) if onset + 2 < len(t) else None
+    final = phi[-1]
+    volume = r.geometry["volume"]
+    mass = phi @ volume
+    e_t, e = r.series["energy_t"], r.series["energy"]
+    shown = list(range(2, len(t)))
+    fig = plt.figure(figsize=(2.1 * len(shown) + 0.6, 5.4))
+    grid = fig.add_gridspec(2, len(shown) + 1, height_ratios=(1.0, 1.1), width_ratios=[1.0] * len(shown) + [0.06])
+    for j, k in enumerate(shown):
+        ax = fig.add_subplot(grid[0, j])
+        art = draw_cells(ax, r.geometry, phi[k], cmap="RdBu_r", vmin=0, vmax=1)
+        ax.set_title(f"t = {t[k]:g}" + (" (longest interface)" if k == onset else ""), fontsize=8)
+        ax.set(xticks=[], yticks=[], aspect="equal")
+    fig.colorbar(art, cax=fig.add_subplot(grid[0, len(shown)]), label=r"$\phi_g$")
+    third = max(len(shown) // 3, 1)
+    axl = fig.add_subplot(grid[1, :third])
+    axe = fig.add_subplot(grid[1, third:2 * third])
+    axh = fig.add_subplot(grid[1, 2 * third:len(shown)])
+    m = np.isfinite(size) & (t > 0)
+    axl.loglog(t[m], size[m], "ko-", ms=3, label="2A/P (P: length of $\\phi_g$ = 1/2)")
+    for power, ls in ((1 / 3, "--"), (1 / 4, ":")):
+        axl.loglog(t[onset:], size[-1] * (t[onset:] / t[-1]) ** power, "r" + ls, lw=1, label=f"$t^{{{power:.2g}}}$")
+    axl.set(xlabel="t", ylabel="domain size", title=f"growth exponent {exponent:.2f}" if exponent else "")
+    axl.legend(fontsize=7)
+    # the bulk phases at the binodal in the lever rule's proportions: what remains is interface
+    area = float(np.sum(volume))
+    x_gas = (mass[0] / area - lo) / (hi - lo)
+    bulk = area * (x_gas * physics.mixing_energy(hi, 1.0, p) + (1 - x_gas) * physics.mixing_energy(lo, 1.0, p))
+    axe.loglog(e_t[e_t > 0], e[e_t > 0] - bulk, "k-", lw=1)
+    axe.set(xlabel="t", ylabel=r"$F - F_{\rm bulk}$ (interfaces)", title="free energy, every step")
+    axh.hist(final, bins=80, range=(0, 1), color="0.4")
+    for b in (lo, hi):
+        axh.axvline(b, color="r", ls=":", lw=1)
+    axh.set(xlabel=rf"$\phi_g$ at t = {t[-1]:g} (red: binodal)", ylabel="cells", yscale="log")
+    fig.suptitle(rf"Fig 2.4 in 2D: gas-liquid separation (2.46)-(2.47), periodic, $M_r$ = {p.Mr:g}, "
+                 rf"$\chi_{{gl}}$ = {p.chi_gl:g}, $\Gamma$ = {p.Gamma:g}, {r.meta['cells'][0]}$^2$ cells "
+                 f"(not a thesis figure: the thesis ran it in 1D)", fontsize=8)
+    fig.subplots_adjust(wspace=0.6, hspace=0.3, top=0.9, left=0.08, right=0.95, bottom=0.1)
+    save(fig, png, tight=False)
+
+    def peak(values, lo_edge, hi_edge):  # the most populated of 200 bins: the bulk phase
+        counts, edges = np.histogram(values, bins=200, range=(lo_edge, hi_edge))
+        return float(0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1]))
+    return dict(times=t.tolist(), interface_per_area=per_area.tolist(),
+                domain_size=[float(x) if np.isfinite(x) else None for x in size],
+                coarsening_from=float(t[onset]), interface_per_area_max=float(per_area[onset]),
+                growth_exponent=exponent, binodal=[lo, hi],
+                final_min=float(final.min()), final_max=float(final.max()),
+                peak_liquid=peak(final, 0.0, 0.5), peak_gas=peak(final, 0.5, 1.0),
+                gas_fraction_of_area=float(np.sum(volume[final >= 0.5]) / np.sum(volume)),
+                mass_drift=float(np.max(np.abs(mass - mass[0])) / mass[0]),
+                energy_never_rose=bool(np.all(np.diff(e) <= 0)), energy_start=float(e[0]), energy_end=float(e[-1]),
+                energy_bulk=float(bulk),
+                cells=r.meta["cells"], solver=r.meta["solver"], wall_time=r.meta["wall_time"],
+                steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"])
+
 
 #: the injection figure: 64^2 cells, Gamma' = 1e-3 (the interface sqrt(Gamma') is 2 cells),
 #: to t = 0.2 (mean front radius about 0.36 of the unit square) unless gas breaks through first
@@ -47,6 +130,9 @@ def _plot_injection(results, png):
     common = min(len(r.t) for r in results.values())  # snapshots every run reached (none broke through before)
     t_show = float(homogeneous.t[common - 1])
     fronts = {n: _front_history(r) for n, r in results.items()}
+    # (t, mean radius, tip radius) of every snapshot with a front
+    histories = {n: np.array([(t, q["mean"], q["max"]) for t, q in zip(r.t, fronts[n]) if q is not None]).reshape(-1, 3)
+                 for n, r in results.items()}
     shown = ["homogeneous"] + [f"spread={spreads[-1]:g},correlation={e:g}" for e in ells]
     fig = plt.figure(figsize=(max(3.0 * len(shown), 8.0) + 0.6, 6.8))
     grid = fig.add_gridspec(2, len(shown) + 1, height_ratios=(1.15, 1.0), width_ratios=[1.0] * len(shown) + [0.06])
@@ -69,7 +155,7 @@ def _plot_injection(results, png):
     for n, r in results.items():
         f = fronts[n][common - 1]
         b = r.meta["stop_info"] or {}
-        hist = np.array([(t, q["mean"], q["max"]) for t, q in zip(r.t, fronts[n]) if q is not None])
+        hist = histories[n]
         # burst-like advance: the tip's advance between snapshots over the mean radius's (1 for a
         # front that grows evenly; a burst shows as a tip outrunning the mean), from the second interval
         tip, mean = (np.diff(hist[:, 2])[1:], np.diff(hist[:, 1])[1:]) if len(hist) > 2 else (np.array([]),) * 2
@@ -94,9 +180,8 @@ def _plot_injection(results, png):
     rate = homogeneous.meta["options"]["rate"]
     axr.plot(t, np.sqrt(rate * t / (np.pi * phi * (hi - lo))), "k:", lw=1.5, label="mass balance, homogeneous")
     for n, colour in zip(shown, ["k"] + list(shades(len(shown) - 1, "viridis", lo=0.2))):
-        hist = [(tt, q["mean"], q["max"]) for tt, q in zip(results[n].t, fronts[n]) if q is not None]
-        if hist:
-            tt, mean, mx = np.array(hist).T
+        if len(histories[n]):
+            tt, mean, mx = histories[n].T
             axr.plot(tt, mean, "-", color=colour, lw=1, label=n.replace("spread=", "s=").replace("correlation=", "l="))
             axr.plot(tt, mx, "--", color=colour, lw=0.8)
     axr.set(xlabel="t", ylabel="front radius: mean (solid), tip (dashed)")
@@ -109,6 +194,13 @@ def _plot_injection(results, png):
     save(fig, png, tight=False)
     return summary
 
+
+register(
+    Figure("fig2d_spinodal", 6, "Fig 2.4 in 2D: gas-liquid spinodal decomposition and coarsening on a periodic "
+           "square (2.46)-(2.47) at the thesis's parameters; the domain size 2A/P against time, the interface "
+           "energy, and the bulk phases at the binodal",
+           _cases_spinodal, _plot_spinodal),
+)
 
 register(
     Figure("fig2d_injection", 6, "Gas injection into a rigid medium in 2D with the pressure solved: the front "
