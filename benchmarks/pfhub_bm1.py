@@ -93,12 +93,13 @@ def main(argv=None):
     ap.add_argument("--dt-max", type=float, default=200.0)
     ap.add_argument("--solver", default=None, help="lu, lu-symmetric or schur-amg (default: the 2D default "
                     "for the size, schur-amg at 200^2)")
+    ap.add_argument("--solver-rtol", type=float, default=None, help="schur-amg's GMRES tolerance (default 1e-8)")
     args = ap.parse_args(argv)
     from cavities.fipy_env import import_fipy_cleanly
     import_fipy_cleanly()
     from cavities import domains, fipy_fast, models
     from cavities.parameters import ParameterError, Parameters, Range, check
-    from cavities.solvers import default_solver
+    from cavities.solvers import SOLVER_RTOL_RANGE, default_solver
     from cavities.stepper import Stepper, StepperOptions
     from cavities.trackers import Progress
     try:
@@ -107,6 +108,8 @@ def main(argv=None):
         check("time_rtol", args.time_rtol, Range(1e-6, 10.0))
         check("tol", args.tol, Range(1e-15, 1e-1))
         check("dt_max", args.dt_max, Range(0.0, math.inf, open_lo=True))
+        if args.solver_rtol is not None:
+            check("solver_rtol", args.solver_rtol, SOLVER_RTOL_RANGE)
     except ParameterError as err:
         ap.error(str(err))
     fipy_fast.from_environment()
@@ -117,7 +120,8 @@ def main(argv=None):
                                      lambda c: (np.full_like(c, MOBILITY), np.zeros_like(c)), KAPPA)
     options = StepperOptions(dt0=1e-3, dt_max=args.dt_max, max_change=0.2, tol=args.tol,
                              time_rtol=args.time_rtol, time_atol=1e-10, time_order=2)
-    stepper = Stepper(model, options, solver=default_solver(dim=2, name=args.solver, cells=domain.ncells))
+    stepper = Stepper(model, options, solver=default_solver(dim=2, name=args.solver, cells=domain.ncells,
+                                                          rtol=args.solver_rtol))
     csv = CSVEnergy(os.path.join(args.out, "free_energy.csv"))
     mean0 = domain.integrate(model.c.value) / SIDE ** 2
     wall = time.perf_counter()
@@ -128,7 +132,8 @@ def main(argv=None):
     summary = {"cells": args.cells, "t_end": args.t_end, "F0": csv.rows[0][1], "F": {f"{k:g}": v for k, v in F.items()},
                "F_end": csv.rows[-1][1], "mean_c_start": mean0, "mean_c_end": mass, "steps": stepper.stats.steps,
                "sweeps": stepper.stats.sweeps, "rejected": stepper.stats.rejected, "wall_time": wall,
-               "solver": type(stepper.solver).__name__, "solver_stats": dict(getattr(stepper.solver, "stats", {})),
+               "solver": type(stepper.solver).__name__, "solver_rtol": getattr(stepper.solver, "rtol", None),
+               "solver_stats": dict(getattr(stepper.solver, "stats", {})),
                "time_rtol": args.time_rtol, "tol": args.tol,
                "energy_never_rose": bool(np.all(np.diff([r[1] for r in csv.rows]) <= 1e-9 * abs(csv.rows[0][1])))}
     with open(os.path.join(args.out, "summary.json"), "w") as fh:

@@ -98,8 +98,10 @@ def build_parser():
     r.add_argument("--times")
     r.add_argument("--out", default="run")
     r.add_argument("--format", choices=("npz", "xdmf"), default="npz")
-    r.add_argument("--solver", help="linear solver: lu (the 1D default), lu-symmetric (the 2D default) or "
-                   "schur-amg (GMRES + AMG for Cahn-Hilliard pairs; the 2D default from 200x200 cells)")
+    r.add_argument("--solver", help="linear solver: lu (the 1D default), lu-symmetric (the 2D default below 100x100 cells) or "
+                   "schur-amg (GMRES + AMG for Cahn-Hilliard pairs; the 2D default from 100x100 cells)")
+    r.add_argument("--solver-rtol", type=float, metavar="RTOL",
+                   help="schur-amg: GMRES's tolerance relative to the right-hand side (default 1e-8)")
     r.add_argument("--precision", choices=("double", "single"), default="double",
                    help="storage precision of the fields in result.npz (single: float32)")
     r.add_argument("--checkpoint", help="checkpoint file (.npz) written during the run")
@@ -214,7 +216,7 @@ def main(argv=None):
                              cells=_cells(args.cells), t_end=args.t_end, times=_times(args.times),
                              out=args.out, fmt=args.format, precision=args.precision, progress=not args.quiet,
                              checkpoint=args.checkpoint, resume=args.resume, solver=args.solver,
-                             mesh=args.mesh)
+                             mesh=args.mesh, solver_rtol=args.solver_rtol)
             m = res.meta
             summary = {"out": args.out, "status": m["status"], "t_reached": m["t_reached"],
                        "wall_time": round(m["wall_time"], 3), **m["stats"]}

@@ -612,16 +612,21 @@ class SchurAMGSolver(LinearLUSolver):
     Darcy system, 1D) is solved by :class:`SymmetricOrderLUSolver` instead; in stock mode FiPy's LU.
     ``rtol``: GMRES's tolerance relative to the reduced right-hand side; a solve that does not
     reach it in ``restart`` x ``maxiter`` iterations is done by LU, and so are the next
-    ``lu_after_failure`` solves (``stats`` counts them)."""
+    ``lu_after_failure`` solves (none since the restarts made failures rare: at 256^2 each LU
+    solve costs as much as ten GMRES ones; ``stats`` counts them).  After GMRES, c is shifted by the
+    constant that makes the residual sum to zero (the row sum of the field's equation is its
+    total balance: the flux terms' columns sum to zero), so the field is conserved to round-off
+    whatever ``rtol``.  The V-cycles smooth by one forward Gauss-Seidel sweep down and one
+    backward sweep up (symmetric, half pyamg's default work for 10-20 % more iterations)."""
 
-    rtol = 1e-10
+    rtol = 1e-8
     restart = 60
     #: restart cycles: scipy's GMRES stops a cycle when the preconditioned residual is small and
     #: checks the true one only at its end, so one cycle often ends a hair above rtol
     maxiter = 4
     reuse = 0.2
     #: after a solve GMRES did not converge on, this many solves go straight to LU
-    lu_after_failure = 8
+    lu_after_failure = 0
 
     def _solve_(self, L, x, b):
         if not shortcuts_on():
@@ -666,6 +671,9 @@ class SchurAMGSolver(LinearLUSolver):
             stats["lu_fallbacks"] += 1  # and LU for the next solves too before GMRES is tried again
             self._lu_solves_left = self.lu_after_failure
             return SymmetricOrderLUSolver._solve_(self, self._L, x, b)
+        total = S.sum()  # 1^T S 1: the balance of a uniform shift
+        if total != 0.0:
+            c += np.sum(rhs - S @ c) / total
         x[:n] = c
         x[n:] = Winv * (r_mu - Hneg @ c)
         residual = float(np.linalg.norm(S @ c - rhs))
@@ -679,7 +687,9 @@ class SchurAMGSolver(LinearLUSolver):
         if old is not None and len(old[0]) == len(d1) and \
                 np.max(np.abs(d1 / old[0] - 1)) < self.reuse and np.max(np.abs(d2 / old[1] - 1)) < self.reuse:
             return old[2], old[3]
-        h1 = pyamg.smoothed_aggregation_solver(E1, symmetry="symmetric", max_coarse=500)
-        h2 = pyamg.smoothed_aggregation_solver(E2, symmetry="symmetric", max_coarse=500)
+        kw = dict(symmetry="symmetric", max_coarse=500, presmoother=("gauss_seidel", {"sweep": "forward"}),
+                  postsmoother=("gauss_seidel", {"sweep": "backward"}))
+        h1 = pyamg.smoothed_aggregation_solver(E1, **kw)
+        h2 = pyamg.smoothed_aggregation_solver(E2, **kw)
         self._amg = (d1, d2, h1, h2)
         return h1, h2

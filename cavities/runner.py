@@ -44,7 +44,7 @@ def resolution_warnings(scene, params, options, domain):
 
 def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=None,
         out=None, fmt="npz", progress=True, checkpoint=None, resume=False, solver=None,
-        precision="double", mesh=None):
+        precision="double", mesh=None, solver_rtol=None):
     """Run a scene and return its :class:`~cavities.results.Result` (saved to ``out`` if given,
     its fields at ``precision``, :data:`cavities.results.PRECISIONS`).
 
@@ -52,7 +52,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     ``resume=True`` continues from it when it exists.  ``solver``: a name of
     :data:`cavities.solvers.SOLVERS` or a FiPy solver (default by the mesh's dimension).
     ``mesh``: a 2D mesh file (Gmsh .msh or any format meshio reads) instead of ``cells``, for the
-    scenes that take one (``Scene.mesh_files``)."""
+    scenes that take one (``Scene.mesh_files``).  ``solver_rtol``: GMRES's relative tolerance
+    of the "schur-amg" solver."""
     scene, params, options, cells, t_end, times = scenes_mod.setup(
         scene_name, preset, set_values, cells, t_end, times)
     mesh = scenes_mod.check_mesh(scene, mesh)
@@ -68,7 +69,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
     else:
         domain = scene.domain(cells, options)
     if solver is None or isinstance(solver, str):
-        solver = default_solver(dim=domain.dim, name=solver, cells=domain.ncells)
+        solver = default_solver(dim=domain.dim, name=solver, cells=domain.ncells, rtol=solver_rtol)
     warnings_ = resolution_warnings(scene, params, options, domain)
     for w in warnings_:
         print(f"{scene.name}: warning: {w}", file=sys.stderr, flush=True)
@@ -93,7 +94,7 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
             "parameters": model.params.as_dict(), "options": options, "cells": cells,
             "t_end": t_end, "times": list(times), "domain": domain.describe(),
             "discretisation": scene.discretisation, "warnings": warnings_,
-            "solver": type(stepper.solver).__name__}
+            "solver": type(stepper.solver).__name__, "solver_rtol": getattr(stepper.solver, "rtol", None)}
 
     def result(status, message=""):
         """The run's Result so far (``status`` "running" while it is under way)."""
@@ -107,7 +108,8 @@ def run(scene_name, preset=None, set_values=None, cells=None, t_end=None, times=
                         "over_time_error": stepper.stats.over_time_error,
                         "first_order_steps": stepper.stats.first_order_steps,
                         "rejection_reasons": dict(stepper.stats.reasons)},
-                 totals=list(snaps.totals))
+                 totals=list(snaps.totals),
+                 solver_stats=dict(getattr(stepper.solver, "stats", None) or {}) or None)
         return Result(x=domain.centres, t=np.array(snaps.t),
                       fields={k: np.array(v) for k, v in snaps.fields.items()}, meta=m,
                       series=energy.series(), geometry=dict(domain.geometry(snaps.t), **model.static_fields()))

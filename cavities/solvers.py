@@ -5,7 +5,10 @@ from __future__ import annotations
 import fipy as fp
 
 from . import fipy_fast
-from .parameters import ParameterError
+from .parameters import ParameterError, Range, check
+
+#: the allowed GMRES tolerances of "schur-amg" (``solver_rtol``, relative to the right-hand side)
+SOLVER_RTOL_RANGE = Range(1e-14, 1e-4)
 
 
 #: the linear solvers by name (``--solver``): "lu", FiPy's LU (COLAMD ordering, partial
@@ -16,24 +19,35 @@ from .parameters import ParameterError
 SOLVERS = ("lu", "lu-symmetric", "schur-amg")
 
 
-#: from this many cells on, a 2D run's default is "schur-amg" (measured on the gas-liquid scene:
-#: at 128^2 LU is faster, 27.8 s against 34.0 s; at 256^2 schur-amg, 74.9 s against 155 s)
-AMG_FROM_CELLS = 200 * 200
+#: from this many cells on, a 2D run's default is "schur-amg" (the gas-liquid scene, whole short
+#: runs, 2026-12-21: a tie at 64^2, 9.6 s against lu-symmetric's 10.0 s; at 128^2 11.8 s against
+#: 40.5 s; docs/performance.md, "2D")
+AMG_FROM_CELLS = 100 * 100
 
 
-def default_solver(stock=False, dim=1, name=None, cells=None):
+def default_solver(stock=False, dim=1, name=None, cells=None, rtol=None):
     """The sweeps' linear solver: ``name`` from :data:`SOLVERS`, by default "lu" on a 1D mesh,
     and on a mesh of higher dimension "lu-symmetric", or "schur-amg" from :data:`AMG_FROM_CELLS`
     ``cells`` on (it solves a coupled Cahn-Hilliard pair; any other system goes to LU).  The tolerance is absolute and tiny:
     FiPy's default RHS-relative tolerance can skip the solve and stall sweeps.  ``stock``:
-    FiPy's own LinearLUSolver and matrix class, with the same settings (for comparisons)."""
+    FiPy's own LinearLUSolver and matrix class, with the same settings (for comparisons).
+    ``rtol``: GMRES's relative tolerance for "schur-amg" (default
+    :attr:`~cavities.fipy_fast.SchurAMGSolver.rtol`, 1e-8; docs/performance.md, "2D", for what
+    it costs and changes); refused for the direct solvers."""
     if name is None:
         name = "lu" if dim == 1 else ("schur-amg" if cells is not None and cells >= AMG_FROM_CELLS else "lu-symmetric")
     if name not in SOLVERS:
         raise ParameterError(f"solver = {name!r} is not allowed; allowed: {', '.join(SOLVERS)}")
+    if rtol is not None:
+        if name != "schur-amg":
+            raise ParameterError(f"solver_rtol is for the iterative solver schur-amg, not {name!r}")
+        check("solver_rtol", rtol, SOLVER_RTOL_RANGE)
     if stock:
         solver = fp.LinearLUSolver
     else:
         solver = {"lu": fipy_fast.LinearLUSolver, "lu-symmetric": fipy_fast.SymmetricOrderLUSolver,
                   "schur-amg": fipy_fast.SchurAMGSolver}[name]
-    return solver(tolerance=1e-12, criterion="unscaled", iterations=3)
+    solver = solver(tolerance=1e-12, criterion="unscaled", iterations=3)
+    if rtol is not None and not stock:
+        solver.rtol = float(rtol)
+    return solver

@@ -136,10 +136,10 @@ def test_a_2d_run_writes_a_movie_of_its_snapshots(tmp_path):
 def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     """GMRES on the exact Schur complement with the factored AMG preconditioner
     (``--solver schur-amg``): the gas-liquid run of LU, same steps, fields to 1e-7 (GMRES's
-    rtol 1e-10 on each solve, against the sweeps' 1e-6), every solve by GMRES through the spinodal
+    rtol 1e-8 on each solve, against the sweeps' 1e-6), every solve by GMRES through the spinodal
     stage (one restart cycle alone ended a hair above rtol and fell to LU on 38 of these 44 solves,
     until 2026-12-21); on the three-field Darcy system it hands
-    the solve to LU (the same run to round-off); the default from 200^2 cells on."""
+    the solve to LU (the same run to round-off); the default from 100^2 cells on."""
     from cavities import fipy_fast, solvers
     kw = dict(cells=(32, 32), t_end=1e-4, times=(0.0, 1e-4), progress=False, set_values={"Gamma": 4e-3})
     lu = runner.run("gas-liquid", solver="lu-symmetric", **kw)
@@ -149,13 +149,16 @@ def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     assert amg.meta["solver"] == "SchurAMGSolver" and amg.meta["stats"]["steps"] == lu.meta["stats"]["steps"]
     assert amg_solver.stats["iterations"] > 0
     assert amg_solver.stats["lu_fallbacks"] == 0 and amg_solver.stats["lu_direct"] == 0
+    # the shift that zeroes the residual's sum conserves the gas to round-off at any rtol
+    gas = amg["phi_g"] @ amg.geometry["volume"]
+    assert np.abs(gas - gas[0]).max() < 1e-13 * gas[0] and amg.meta["solver_rtol"] == 1e-8
     assert np.abs(lu["phi_g"][-1] - lu["phi_g"][0]).max() > 1e-3
     np.testing.assert_allclose(amg["phi_g"], lu["phi_g"], rtol=0, atol=1e-7)
     kw = dict(cells=(16, 16), t_end=0.005, times=(0.0, 0.005), progress=False, set_values={"Gamma_prime": 4e-3})
     a, b = (runner.run("injection", solver=name, **kw) for name in ("lu-symmetric", "schur-amg"))
     np.testing.assert_allclose(b["S_g"], a["S_g"], rtol=0, atol=1e-12)
-    assert type(solvers.default_solver(dim=2, cells=256 * 256)).__name__ == "SchurAMGSolver"
-    assert type(solvers.default_solver(dim=2, cells=128 * 128)).__name__ == "SymmetricOrderLUSolver"
+    assert type(solvers.default_solver(dim=2, cells=128 * 128)).__name__ == "SchurAMGSolver"
+    assert type(solvers.default_solver(dim=2, cells=64 * 64)).__name__ == "SymmetricOrderLUSolver"
 
 
 def test_interface_length_of_a_circle_across_the_periodic_seam_and_of_stripes():
@@ -218,3 +221,29 @@ def test_the_committed_2d_spinodal_figure(tmp_path):
                     os.path.join(tmp_path, "data", "fig2d_spinodal"))
     figures.replot("fig2d_spinodal", str(tmp_path))
     assert json.load(open(os.path.join(tmp_path, "fig2d_spinodal.json"))) == s
+
+
+def test_the_gmres_tolerance_is_checked_before_any_work():
+    """``solver_rtol`` (``--solver-rtol``) is schur-amg's alone and has a range; a wrong one stops
+    the run before it starts, naming the parameter."""
+    kw = dict(cells=(8, 8), t_end=1e-6, progress=False)
+    with pytest.raises(ParameterError, match="solver_rtol = 1.0 is outside the allowed range"):
+        runner.run("gas-liquid", solver="schur-amg", solver_rtol=1.0, **kw)
+    with pytest.raises(ParameterError, match="solver_rtol is for the iterative solver schur-amg, not 'lu-symmetric'"):
+        runner.run("gas-liquid", solver_rtol=1e-9, **kw)
+
+
+def test_a_solve_gmres_cannot_finish_is_done_by_lu():
+    """schur-amg allowed 2 GMRES iterations a solve: the solves they do not finish (the first
+    sweeps of each step) fall back to LU, and the run is LU's (the same steps, the fields to
+    GMRES's tolerance)."""
+    from cavities import fipy_fast, solvers
+    kw = dict(cells=(16, 16), t_end=5e-5, times=(0.0, 5e-5), progress=False, set_values={"Gamma": 4e-3})
+    lu = runner.run("gas-liquid", solver="lu-symmetric", **kw)
+    fipy_fast.from_environment()
+    starved = solvers.default_solver(dim=2, name="schur-amg")
+    starved.restart, starved.maxiter = 2, 1
+    amg = runner.run("gas-liquid", solver=starved, **kw)
+    st = amg.meta["solver_stats"]
+    assert st["solves"] > st["lu_fallbacks"] >= 10 and amg.meta["stats"]["steps"] == lu.meta["stats"]["steps"]
+    np.testing.assert_allclose(amg["phi_g"], lu["phi_g"], rtol=0, atol=1e-7)

@@ -91,7 +91,8 @@ def _plot_spinodal(results, png):
                 mass_drift=float(np.max(np.abs(mass - mass[0])) / mass[0]),
                 energy_never_rose=bool(np.all(np.diff(e) <= 0)), energy_start=float(e[0]), energy_end=float(e[-1]),
                 energy_bulk=float(bulk),
-                cells=r.meta["cells"], solver=r.meta["solver"], wall_time=r.meta["wall_time"],
+                cells=r.meta["cells"], solver=r.meta["solver"], solver_stats=r.meta.get("solver_stats"),
+                wall_time=r.meta["wall_time"],
                 steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"])
 
 
