@@ -92,14 +92,14 @@ def main(argv=None):
     ap.add_argument("--tol", type=float, default=1e-6, help="Newton tolerance (max-norm of an update)")
     ap.add_argument("--dt-max", type=float, default=200.0)
     ap.add_argument("--solver", default=None, help="lu, lu-symmetric or schur-amg (default: the 2D default "
-                    "for the size, schur-amg at 200^2)")
+                    "for the size, schur-amg from 100^2)")
     ap.add_argument("--solver-rtol", type=float, default=None, help="schur-amg's GMRES tolerance (default 1e-8)")
     args = ap.parse_args(argv)
     from cavities.fipy_env import import_fipy_cleanly
     import_fipy_cleanly()
     from cavities import domains, fipy_fast, models
     from cavities.parameters import ParameterError, Parameters, Range, check
-    from cavities.solvers import SOLVER_RTOL_RANGE, default_solver
+    from cavities.solvers import default_solver
     from cavities.stepper import Stepper, StepperOptions
     from cavities.trackers import Progress
     try:
@@ -108,8 +108,7 @@ def main(argv=None):
         check("time_rtol", args.time_rtol, Range(1e-6, 10.0))
         check("tol", args.tol, Range(1e-15, 1e-1))
         check("dt_max", args.dt_max, Range(0.0, math.inf, open_lo=True))
-        if args.solver_rtol is not None:
-            check("solver_rtol", args.solver_rtol, SOLVER_RTOL_RANGE)
+        solver = default_solver(dim=2, name=args.solver, cells=args.cells ** 2, rtol=args.solver_rtol)
     except ParameterError as err:
         ap.error(str(err))
     fipy_fast.from_environment()
@@ -120,8 +119,7 @@ def main(argv=None):
                                      lambda c: (np.full_like(c, MOBILITY), np.zeros_like(c)), KAPPA)
     options = StepperOptions(dt0=1e-3, dt_max=args.dt_max, max_change=0.2, tol=args.tol,
                              time_rtol=args.time_rtol, time_atol=1e-10, time_order=2)
-    stepper = Stepper(model, options, solver=default_solver(dim=2, name=args.solver, cells=domain.ncells,
-                                                          rtol=args.solver_rtol))
+    stepper = Stepper(model, options, solver=solver)
     csv = CSVEnergy(os.path.join(args.out, "free_energy.csv"))
     mean0 = domain.integrate(model.c.value) / SIDE ** 2
     wall = time.perf_counter()

@@ -671,12 +671,16 @@ class SchurAMGSolver(LinearLUSolver):
             stats["lu_fallbacks"] += 1  # and LU for the next solves too before GMRES is tried again
             self._lu_solves_left = self.lu_after_failure
             return SymmetricOrderLUSolver._solve_(self, self._L, x, b)
-        total = S.sum()  # 1^T S 1: the balance of a uniform shift
+        r = rhs - S @ c
+        row_sums = np.asarray(S.sum(axis=1)).ravel()  # S 1: what a uniform shift of c adds
+        total = row_sums.sum()                          # 1^T S 1
         if total != 0.0:
-            c += np.sum(rhs - S @ c) / total
+            shift = r.sum() / total
+            c += shift
+            r -= shift * row_sums
         x[:n] = c
         x[n:] = Winv * (r_mu - Hneg @ c)
-        residual = float(np.linalg.norm(S @ c - rhs))
+        residual = float(np.linalg.norm(r))
         self._setConvergence(suite="scipy", code=0, iterations=iterations[0], residual=residual)
         return x
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import physics
 from ..parameters import Parameters
-from ..analysis.coarsening import domain_sizes, growth_exponent
+from ..analysis.coarsening import spinodal_summary
 from ..analysis.fronts import RaySampler
 from ..sweep import Case
 from .fields2d import draw_cells
@@ -34,14 +34,12 @@ def _plot_spinodal(results, png):
     import matplotlib.pyplot as plt
     r = results["gas-liquid-2d"]
     p = Parameters(**r.meta["parameters"])
-    lo, hi = physics.gas_liquid_binodal(p)
-    per_area, size = domain_sizes(r)
-    onset = int(np.argmax(per_area))  # the spinodal stage ends where the interface is longest
+    summary = spinodal_summary(r)
+    lo, hi = summary["binodal"]
     t, phi = r.t, r["phi_g"]
-    exponent = growth_exponent(t, size, t[onset + 1], t[-1]) if onset + 2 < len(t) else None
-    final = phi[-1]
-    volume = r.geometry["volume"]
-    mass = phi @ volume
+    size = np.array([np.inf if x is None else x for x in summary["domain_size"]])
+    onset = summary["times"].index(summary["coarsening_from"])
+    exponent = summary["growth_exponent"]
     e_t, e = r.series["energy_t"], r.series["energy"]
     shown = list(range(2, len(t)))
     fig = plt.figure(figsize=(2.1 * len(shown) + 0.6, 5.4))
@@ -62,13 +60,10 @@ def _plot_spinodal(results, png):
         axl.loglog(t[onset:], size[-1] * (t[onset:] / t[-1]) ** power, "r" + ls, lw=1, label=f"$t^{{{power:.2g}}}$")
     axl.set(xlabel="t", ylabel="domain size", title=f"growth exponent {exponent:.2f}" if exponent else "")
     axl.legend(fontsize=7)
-    # the bulk phases at the binodal in the lever rule's proportions: what remains is interface
-    area = float(np.sum(volume))
-    x_gas = (mass[0] / area - lo) / (hi - lo)
-    bulk = area * (x_gas * physics.mixing_energy(hi, 1.0, p) + (1 - x_gas) * physics.mixing_energy(lo, 1.0, p))
-    axe.loglog(e_t[e_t > 0], e[e_t > 0] - bulk, "k-", lw=1)
+    later = e_t > 0
+    axe.loglog(e_t[later], e[later] - summary["energy_bulk"], "k-", lw=1)
     axe.set(xlabel="t", ylabel=r"$F - F_{\rm bulk}$ (interfaces)", title="free energy, every step")
-    axh.hist(final, bins=80, range=(0, 1), color="0.4")
+    axh.hist(phi[-1], bins=80, range=(0, 1), color="0.4")
     for b in (lo, hi):
         axh.axvline(b, color="r", ls=":", lw=1)
     axh.set(xlabel=rf"$\phi_g$ at t = {t[-1]:g} (red: binodal)", ylabel="cells", yscale="log")
@@ -77,23 +72,8 @@ def _plot_spinodal(results, png):
                  f"(not a thesis figure: the thesis ran it in 1D)", fontsize=8)
     fig.subplots_adjust(wspace=0.6, hspace=0.3, top=0.9, left=0.08, right=0.95, bottom=0.1)
     save(fig, png, tight=False)
-
-    def peak(values, lo_edge, hi_edge):  # the most populated of 200 bins: the bulk phase
-        counts, edges = np.histogram(values, bins=200, range=(lo_edge, hi_edge))
-        return float(0.5 * (edges[np.argmax(counts)] + edges[np.argmax(counts) + 1]))
-    return dict(times=t.tolist(), interface_per_area=per_area.tolist(),
-                domain_size=[float(x) if np.isfinite(x) else None for x in size],
-                coarsening_from=float(t[onset]), interface_per_area_max=float(per_area[onset]),
-                growth_exponent=exponent, binodal=[lo, hi],
-                final_min=float(final.min()), final_max=float(final.max()),
-                peak_liquid=peak(final, 0.0, 0.5), peak_gas=peak(final, 0.5, 1.0),
-                gas_fraction_of_area=float(np.sum(volume[final >= 0.5]) / np.sum(volume)),
-                mass_drift=float(np.max(np.abs(mass - mass[0])) / mass[0]),
-                energy_never_rose=bool(np.all(np.diff(e) <= 0)), energy_start=float(e[0]), energy_end=float(e[-1]),
-                energy_bulk=float(bulk),
-                cells=r.meta["cells"], solver=r.meta["solver"], solver_stats=r.meta.get("solver_stats"),
-                wall_time=r.meta["wall_time"],
-                steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"])
+    return dict(summary, cells=r.meta["cells"], solver=r.meta["solver"], solver_stats=r.meta.get("solver_stats"),
+                wall_time=r.meta["wall_time"], steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"])
 
 
 #: the injection figure: 64^2 cells, Gamma' = 1e-3 (the interface sqrt(Gamma') is 2 cells),
