@@ -212,12 +212,13 @@ class Model:
         for name, var in self.variables.items():
             v = np.asarray(var.value)
             if not np.all(np.isfinite(v)):
-                raise InadmissibleState(f"{name} is not finite")
+                raise InadmissibleState(f"{name} is not finite ({np.sum(~np.isfinite(v))} cells)",
+                                        reason=f"{name} not finite")
         for name in self.fractions:
             v = np.asarray(self.variables[name].value)
             if v.min() <= 0.0 or v.max() >= 1.0:
-                raise InadmissibleState(
-                    f"{name} left (0, 1): min {v.min():.3g}, max {v.max():.3g}")
+                raise InadmissibleState(f"{name} left (0, 1): min {v.min():.3g}, max {v.max():.3g}",
+                                        reason=f"{name} left (0, 1)")
 
     def evolved_values(self):
         return {name: np.array(self.variables[name].value) for name in self.evolved}
@@ -979,7 +980,8 @@ class ThreePhaseModel(Model):
         super().check_admissible()
         phi_l = np.asarray(self.phi.value) - np.asarray(self.phi_g.value)
         if phi_l.min() <= 0.0:
-            raise InadmissibleState(f"phi_l = phi - phi_g left (0, 1): min {phi_l.min():.3g}")
+            raise InadmissibleState(f"phi_l = phi - phi_g left (0, 1): min {phi_l.min():.3g}",
+                                    reason="phi_l = phi - phi_g left (0, 1)")
 
     def fields(self):
         a, b, d = (np.array(v.value) for v in (self.phi_g, self.phi, self.d))

@@ -17,12 +17,13 @@ from __future__ import annotations
 import math
 import re
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .errors import InadmissibleState, NoConvergence, RunFailed
+from .errors import (ChangeTooLarge, InadmissibleState, NoConvergence, RunFailed, StepRejected, StepTooSmall,
+                     TimeErrorTooLarge)
 from .parameters import POSITIVE, Range, check
 from .trackers import Tracker
 from .solvers import default_solver
@@ -260,7 +261,7 @@ class Stepper:
         """Set the retry's step factor from the last time error (at most 0.9, at least 0.2)
         and reject the step."""
         self._error_shrink = max(0.2, min(self._error_step_factor(), 0.9))
-        raise NoConvergence(f"time error {err:.3g} > 1{note}")
+        raise TimeErrorTooLarge(f"time error {err:.3g} > 1{note}")
 
     def _attempt(self, dt, last=False):
         """One step of size dt; returns StepInfo or raises InadmissibleState/NoConvergence.
@@ -306,7 +307,7 @@ class Stepper:
             if not damped and (change < o.tol or (sweep > 1 and change * min(1.0, change / last_change) < o.tol)):
                 step_change = max(float(np.max(np.abs(new[k] - start[k]))) for k in m.limited_fields())
                 if step_change > o.max_change:
-                    raise NoConvergence(f"change per step {step_change:.3g} > max_change")
+                    raise ChangeTooLarge(f"change per step {step_change:.3g} > max_change = {o.max_change:g}")
                 err = math.nan
                 if o.time_rtol is not None and guess is not None:
                     err = self._time_error(dt, start, new, guess)
@@ -315,7 +316,6 @@ class Stepper:
                 return StepInfo(self.t + dt, dt, sweep, step_change, residual, err)
             last_change = change
         # a damped update never counts as converged: say so, a tiny update is then not the issue
-        # (after a colon: the rejection category, the text before it, stays the same)
         damped_note = (f": {n_damped} of them damped to keep the fractions in (0, 1)" if n_damped else "")
         raise NoConvergence(f"no convergence in {o.max_sweeps} sweeps (update {change:.3g}){damped_note}")
 
@@ -323,6 +323,8 @@ class Stepper:
         """Advance by one accepted step (at most ``dt_limit``)."""
         o, m = self.options, self.model
         saved = m.get_state()
+        stats = replace(self.stats, reasons=dict(self.stats.reasons))  # (sweep_history grows only on acceptance)
+        dt_start, shrink_start = self.dt, self._error_shrink
         failures = 0
         time_error_before = False
         while True:
@@ -330,21 +332,26 @@ class Stepper:
             try:
                 info = self._attempt(dt, last=time_error_before and failures == o.max_failures - 1)
                 if dt < o.dt_min:
-                    raise NoConvergence(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
-            except (NoConvergence, InadmissibleState, RuntimeError, FloatingPointError) as err:
+                    raise StepTooSmall(f"accepted step dt = {dt:.3g} below dt_min = {o.dt_min:.3g}")
+            except (StepRejected, RuntimeError, FloatingPointError) as err:
                 m.set_state(saved)
                 m.set_time(self.t)
                 self.stats.rejected += 1
-                reason = re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])  # a category
+                reason = rejection_reason(err)
                 self.stats.reasons[reason] = self.stats.reasons.get(reason, 0) + 1
                 failures += 1
-                time_error_before = str(err).startswith("time error")
+                time_error_before = isinstance(err, TimeErrorTooLarge)
                 self.dt = dt * (self._error_shrink if time_error_before else o.shrink)
                 if failures >= o.max_failures or self.dt < o.dt_min:
                     raise RunFailed(
                         f"step from t = {self.t:.6g} failed {failures} times, last with dt = "
                         f"{dt:.3g}: {err}", self.t) from err
                 continue
+            except BaseException:  # Ctrl-C or a signal mid-step: back to the accepted state and its
+                m.set_state(saved)  # statistics, so that what the runner and the checkpoint save is the
+                m.set_time(self.t)  # run at t, and a resumed run repeats this step as the uninterrupted one
+                self.stats, self.dt, self._error_shrink = stats, dt_start, shrink_start
+                raise
             self._previous2, self._previous = self._previous, (saved, dt)
             if o.restart_on_switch:
                 crossed = getattr(m, "crossed_switch", None)
@@ -384,6 +391,15 @@ class Stepper:
             for tr in trackers:
                 tr.finish(self)
         return self
+
+
+def rejection_reason(err):
+    """The category under which the step statistics count a rejected attempt: the ``reason`` of
+    a :class:`~cavities.errors.StepRejected`; for another error (a solver's), its class and its
+    message with the numbers masked."""
+    if isinstance(err, StepRejected):
+        return err.reason
+    return f"{type(err).__name__}: " + re.sub(r"[-+]?\d[\d.e+-]*", "#", str(err).split(":")[0])
 
 
 def _quadratic_extrapolation_weights(dt, dt1, dt2):
