@@ -3,7 +3,7 @@ code in the package, in one place, pinned to :data:`SUPPORTED_VERSIONS` and swit
 explicitly (:func:`enable`; the runner calls :func:`from_environment` before it builds a
 model), never by import.
 
-FiPy's Python assembly, not the LU, is the cost of a 1D sweep (``shared/FIPY_NOTES.md``,
+FiPy's Python assembly, not the LU, is the cost of a 1D sweep (docs/performance.md,
 ``benchmarks/sweep_cost.py``).  What is here, each giving FiPy's numbers (tested,
 ``tests/test_terms.py``):
 
@@ -488,7 +488,12 @@ def triplet_matrix_class(base):
     duplicates summed, when the matrix is read (by the solver, or by any FiPy
     operation this class does not defer).  ``zeroEntries`` starts an empty
     matrix instead of writing zeros into the stored pattern.  The matrix holds
-    the same entries (sums of the same numbers, in another order).
+    the same entries (sums of the same numbers, in another order), and the same pattern: the
+    entries that sum to zero are dropped, as SciPy's CSR sums in FiPy's own assembly drop them.
+    (Kept, they made the pattern depend on the model's history: a model's first assembly held
+    none, later ones the zero Newton couplings of cells without tension, and the LU's
+    fill-reducing ordering follows the pattern, so a run resumed in a fresh model differed from
+    the uninterrupted one in the last bits: 1e-9 after 150 steps of a formation run.)
     """
     if base not in _TRIPLET_MATRIX_CLASSES:
         class TripletMatrix(base):
@@ -499,6 +504,7 @@ def triplet_matrix_class(base):
                 if pending:
                     data, rows, cols = (np.concatenate(a) for a in zip(*pending))
                     added = sp.csr_matrix((data, (rows, cols)), shape=self._dims)
+                    added.eliminate_zeros()  # as FiPy's CSR sums do: see the class's docstring
                     self._csr = added if self._csr is None else self._csr + added
                 elif self._csr is None:
                     self._csr = sp.csr_matrix(self._dims)
