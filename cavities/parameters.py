@@ -44,8 +44,10 @@ class Range:
     def __str__(self) -> str:
         lo = "(" if self.open_lo else "["
         hi = ")" if self.open_hi else "]"
-        kind = "integer in " if self.integer else ""
-        return f"{kind}{lo}{self.lo:g}, {self.hi:g}{hi}"
+        if self.integer:  # whole numbers in full (a seed's 4294967295, not 4.29497e+09)
+            end = lambda v: f"{int(v)}" if math.isfinite(v) else f"{v:g}"
+            return f"integer in {lo}{end(self.lo)}, {end(self.hi)}{hi}"
+        return f"{lo}{self.lo:g}, {self.hi:g}{hi}"
 
 
 @dataclass(frozen=True)
@@ -117,6 +119,7 @@ class Parameters:
         changes = dict(changes)
         if "Gamma" in changes:
             g = changes.pop("Gamma")
+            check("Gamma", g, NON_NEGATIVE)  # named as given, not as the Gamma1 it sets first
             for name in ("Gamma1", "Gamma2", "Gamma3"):
                 changes.setdefault(name, g)
         unknown = set(changes) - set(names())

@@ -7,6 +7,7 @@ parameters into a :class:`~cavities.results.Result`.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 from dataclasses import dataclass
@@ -15,6 +16,7 @@ from typing import Any, Callable, Dict, Optional, Tuple
 import numpy as np
 
 from . import domains, models, physics
+from .results import jsonable
 from .parameters import FIG4_2_DELTAS, OPEN_UNIT, POSITIVE, Choice, ParameterError, Parameters, Range, check, preset
 from .stepper import StepperOptions
 from .trackers import SteadyState, Tracker
@@ -77,6 +79,19 @@ class Scene:
     #: whether the scene runs on a mesh read from a file (``--mesh FILE``): its boundaries are
     #: all alike (closed, or all an outlet), so any 2D shape will do
     mesh_files: bool = False
+    #: ``uses(options) -> names``: the parameters that change this scene's results with these
+    #: options (the others drop out of its equations, e.g. D without a solid); ``--set`` refuses
+    #: the rest (tests/test_runs.py checks each list against runs).  None: all of them
+    uses: Optional[Callable[[Dict[str, Any]], Tuple[str, ...]]] = None
+
+    def parameters_used(self, options) -> Tuple[str, ...]:
+        """The parameters this scene's results depend on, with ``options``, in the order of
+        :class:`~cavities.parameters.Parameters`."""
+        names = tuple(Parameters.__dataclass_fields__)
+        if self.uses is None:
+            return names
+        used = set(self.uses(options))
+        return tuple(n for n in names if n in used)
 
     def stop_tracker(self, domain, params, options):
         if self.stop is not None:
@@ -89,8 +104,7 @@ class Scene:
     def resolve_options(self, given: Dict[str, Any]) -> Dict[str, Any]:
         unknown = set(given) - set(self.options)
         if unknown:
-            raise ParameterError(f"unknown option(s) {sorted(unknown)} for scene {self.name!r}; "
-                                 f"known: {', '.join(self.options)}")
+            raise ParameterError(unknown_names_message(self, sorted(unknown)))
         out = {k: o.default for k, o in self.options.items()}
         out.update(given)
         for k, o in self.options.items():
@@ -102,6 +116,23 @@ class Scene:
         over = {k: opts[k] for k in ("tol", "dt_max", "dt0", "max_change", "time_rtol", "time_atol", "time_order")
                 if opts.get(k) is not None}
         return self.stepper.replace(**over)
+
+
+def unknown_names_message(scene, unknown):
+    """The message for ``--set`` names that are neither a parameter nor an option of ``scene``:
+    the close matches first, then every name the scene takes."""
+    import difflib
+    params = list(Parameters.__dataclass_fields__) + ["Gamma"]
+    known = params + list(scene.options)
+    hints = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, known, n=3, cutoff=0.6)
+        if close:
+            hints.append(f"{name!r}: did you mean {' or '.join(close)}?")
+    return (f"unknown parameter or option {', '.join(map(repr, unknown))} for scene {scene.name!r}"
+            + (f" ({'; '.join(hints)})" if hints else "")
+            + f"; its parameters: {', '.join(scene.parameters_used(setup(scene.name)[2]))}"
+            + f"; its options: {', '.join(scene.options)} (cavities list)")
 
 
 _STEP_OPTIONS = {
@@ -120,6 +151,13 @@ _STEP_OPTIONS = {
 
 
 # -- gas-liquid (2.46)-(2.47) ---------------------------------------------------
+def _check_gas_liquid(p, o):
+    if not 0.0 < o["phi_g0"] - o["amplitude"] < o["phi_g0"] + o["amplitude"] < 1.0:
+        raise ParameterError(f"amplitude = {o['amplitude']!r} is outside the allowed range [0, "
+                             f"{min(o['phi_g0'], 1 - o['phi_g0']):g}) for phi_g0 = {o['phi_g0']:g}: the initial "
+                             "gas fraction phi_g0 +- amplitude must lie in (0, 1)")
+
+
 def _build_gas_liquid(scene, domain, p, o):
     rng = np.random.default_rng(int(o["seed"]))
     noise = o["amplitude"] * (2.0 * rng.random(domain.ncells) - 1.0)
@@ -274,6 +312,15 @@ class Breakthrough(Tracker):
         if not self.t:
             self._record(stepper, 0.0)
 
+    def checkpoint_state(self):
+        return {"record": json.dumps({"t": self.t, "gas": self.gas, "injected": self.injected, "out": self.out,
+                                      "reached": self.reached, "info": self.info})}
+
+    def restore_checkpoint(self, state):
+        record = json.loads(str(state["record"]))
+        self.t, self.gas, self.injected, self.out = (record[k] for k in ("t", "gas", "injected", "out"))
+        self.reached, self.info = record["reached"], record["info"]
+
     def after_step(self, stepper, info):
         self._record(stepper, info.dt)
         S_out = stepper.model.outlet_saturation()
@@ -353,6 +400,13 @@ class CavitiesFormed(Tracker):
         self.domain, self.params = domain, params
         self.reached, self.info = None, None
 
+    def checkpoint_state(self):
+        return {"record": json.dumps({"reached": self.reached, "info": jsonable(self.info)})}
+
+    def restore_checkpoint(self, state):
+        record = json.loads(str(state["record"]))
+        self.reached, self.info = record["reached"], record["info"]
+
     def after_step(self, stepper, info):
         from .analysis.diagnostics import diagnose
         fields = stepper.model.fields()
@@ -388,6 +442,11 @@ def _formation_stop(domain, params, options):
     return None
 
 
+#: the parameters of the full model (2.36)-(2.45) that both three-phase scenes use (Q0 must be 0)
+_THREE_PHASE = ("phi0", "Mr", "D", "varsigma", "chi_gs", "chi_gl", "chi_gsl", "Gamma1", "Gamma2", "Gamma3",
+                "kappa_c", "L_d", "Theta")
+
+
 def _three_phase_interfaces(p):
     return {k: v for k, v in (("Gamma1", p.Gamma1), ("Gamma2", p.Gamma2), ("Gamma3", p.Gamma3)) if v > 0}
 
@@ -421,7 +480,9 @@ _register(Scene(
     cells=500, t_end=0.1,
     times=(0.0, 1e-5, 2e-5, 4e-5, 1e-4, 1e-3, 1e-2, 0.1),
     stepper=StepperOptions(dt0=1e-8, dt_max=1e-3, max_change=0.5),
-    build=_build_gas_liquid, discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma": p.Gamma},
+    build=_build_gas_liquid, check=_check_gas_liquid, discretisation=GRADIENT_FLOW,
+    interfaces=lambda p, o: {"Gamma": p.Gamma},
+    uses=lambda o: ("Mr", "chi_gl", "Gamma1", "Gamma2", "Gamma3"),
     dims=(1, 2), mesh_files=True,
 ))
 
@@ -446,6 +507,9 @@ _register(Scene(
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
     build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
     discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma2": p.Gamma2},
+    # no gas: the chi's multiply phi_g; L_d follows Gamma2 unless L_d_over_Gamma2 is None
+    uses=lambda o: ("phi0", "D", "varsigma", "Gamma2", "kappa_c", "Theta", "Q0")
+                   + (("L_d",) if o["L_d_over_Gamma2"] is None else ()),
 ))
 
 _register(Scene(
@@ -462,6 +526,8 @@ _register(Scene(
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid, interfaces=lambda p, o: {"Gamma_prime": rigid_groups(p, o)[1]},
+    uses=lambda o: (("phi0", "Q0", "Mr") + (("chi_gl", "chi_gsl") if o["chi_prime"] is None else ())
+                    + (("Gamma1", "Gamma2", "Gamma3") if o["Gamma_prime"] is None else ())),
 ))
 
 
@@ -482,6 +548,7 @@ _register(Scene(
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid_flow, check=_check_rigid_medium, stop=_rigid_flow_stop,
     interfaces=lambda p, o: {"Gamma_prime": o["Gamma_prime"]}, dims=(1, 2),
+    uses=lambda o: ("phi0", "Q0", "Mr"),
 ))
 
 _register(Scene(
@@ -507,6 +574,7 @@ _register(Scene(
                            easy_sweeps=5, hard_sweeps=8, max_sweeps=12),
     build=_build_injection, check=_check_rigid_medium, stop=_rigid_flow_stop,
     interfaces=lambda p, o: {"Gamma_prime": o["Gamma_prime"]}, dims=(1, 2), mesh_files=True,
+    uses=lambda o: ("phi0", "Mr"),  # the rate is the option rate, not Q0
 ))
 
 
@@ -531,6 +599,7 @@ _register(Scene(
     stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.006, time_order=2, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
     build=_build_formation, discretisation=GRADIENT_FLOW_BDF2, interfaces=lambda p, o: _three_phase_interfaces(p),
+    uses=lambda o: _THREE_PHASE + ("S0", "phi_star"),
 ))
 
 
@@ -621,6 +690,7 @@ _register(Scene(
                            max_sweeps=16, hard_sweeps=7, damping=True),
     build=_build_collapse, discretisation=GRADIENT_FLOW_16_SWEEPS,
     interfaces=lambda p, o: _three_phase_interfaces(p),
+    uses=lambda o: _THREE_PHASE,
 ))
 
 def get(name) -> Scene:
@@ -656,6 +726,27 @@ def check_mesh(scene, mesh):
     return str(mesh)
 
 
+def check_parameters_used(scene, param_changes, options):
+    """Refuse a parameter set for ``scene`` that its results do not depend on (D in a scene
+    without a solid): it would be recorded in result.json while changing nothing."""
+    used = set(scene.parameters_used(options))
+    unused = []
+    for name in param_changes:
+        group = ("Gamma1", "Gamma2", "Gamma3") if name == "Gamma" else (name,)
+        if not used.intersection(group):
+            unused.append(name)
+    if not unused:
+        return
+    why = ""
+    if scene.name == "liquid-solid" and "L_d" in unused:
+        why = (f"; L_d = L_d_over_Gamma2 * Gamma2 here (L_d_over_Gamma2 = {options['L_d_over_Gamma2']:g}): "
+               "set L_d_over_Gamma2=None to set L_d itself")
+    raise ParameterError(
+        f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} not used by scene {scene.name!r} "
+        f"with these options (its results do not depend on {'it' if len(unused) == 1 else 'them'}){why}; "
+        f"its parameters: {', '.join(sorted(used, key=list(Parameters.__dataclass_fields__).index))}")
+
+
 def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None, times=None):
     """Validate everything a run needs, before any work: returns (scene, params,
     options, cells, t_end, times).  ``set_values`` mixes parameters and options."""
@@ -667,9 +758,15 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
     param_names = set(Parameters.__dataclass_fields__) | {"Gamma"}
     param_changes = {k: v for k, v in set_values.items() if k in param_names}
     option_changes = {k: v for k, v in set_values.items() if k not in param_names}
+    unknown = sorted(set(option_changes) - set(scene.options))
+    if unknown:
+        raise ParameterError(unknown_names_message(scene, unknown))
     params = params.replace(**param_changes)
     options = scene.resolve_options({**options, **option_changes})
+    check_parameters_used(scene, param_changes, options)
     cells = check_cells(scene, scene.cells if cells is None else cells)
+    if t_end is None and times is not None and scene.t_end_from_options is None:
+        t_end = max(float(t) for t in times)  # --times alone: end at the last requested time
     if t_end is None:
         t_end = scene.t_end if scene.t_end_from_options is None else scene.t_end_from_options(options)
     check("t_end", t_end, Range(0.0, math.inf, open_lo=True))

@@ -1,4 +1,5 @@
 """Validation happens before any work and names the parameter and its range."""
+import re
 import pytest
 
 from cavities import scenes
@@ -47,11 +48,16 @@ def test_presets_are_valid_and_immutable():
     (dict(cells=4), "cells = 4 is outside the allowed range integer in [8,"),
     (dict(t_end=-1.0), "t_end = -1.0"),
     (dict(set_values={"amplitude": 0.9}), "amplitude = 0.9"),
-    (dict(set_values={"noise": 0.1}), "unknown option"),
+    (dict(set_values={"noise": 0.1}), "unknown parameter or option 'noise'"),
     (dict(set_values={"tol": 0.5}), "tol = 0.5"),
+    # noise that puts the initial gas fraction outside (0, 1) (it used to fail at t = 0, after
+    # the logarithms had warned)
+    (dict(set_values={"amplitude": 0.5}), "amplitude = 0.5 is outside the allowed range [0, 0.45) for phi_g0 = 0.55"),
+    (dict(set_values={"Gamma": "abc"}), "Gamma = 'abc' is outside"),  # named as given, not Gamma1
+    (dict(set_values={"D": 1.0}), "D is not used by scene 'gas-liquid'"),
 ])
 def test_scene_setup_rejects_bad_input_before_work(kwargs, fragment):
-    with pytest.raises(ParameterError, match=fragment.replace("[", r"\[").replace("(", r"\(")):
+    with pytest.raises(ParameterError, match=re.escape(fragment)):
         scenes.setup("gas-liquid", **kwargs)
 
 

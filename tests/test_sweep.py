@@ -1,8 +1,10 @@
 """The sweep runner (cavities.sweep): parallel = serial bit for bit, cache, resume, failures, Dask.
 
 Cases are cheap gas-liquid runs (50 cells, t_end = 2e-5: about 1 s each).  The
-case ``bad`` starts from noise of half-width 0.5 around phi_g0 = 0.55, so its
-initial state leaves (0, 1) and the stepper gives up at t = 0 (RunFailed).
+case ``bad`` is a through-flow Q0 = 30 that crushes the packing to zero porosity at the
+outlet: the stepper gives up at t = 0.001 (RunFailed, about 1.5 s).  (It used to be
+gas-liquid noise that put the initial state outside (0, 1), which the scene now refuses
+before any work.)
 """
 import concurrent.futures as cf
 from concurrent.futures.process import BrokenProcessPool
@@ -28,7 +30,7 @@ from cavities.errors import RunFailed
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OK = [Case(f"seed={s}", "gas-liquid", {"seed": s}, cells=50, t_end=2e-5) for s in range(3)]
 OK.append(Case("phi_g0=0.5", "gas-liquid", {"phi_g0": 0.5}, cells=50, t_end=2e-5))
-BAD = Case("bad", "gas-liquid", {"amplitude": 0.5}, cells=50, t_end=2e-5)
+BAD = Case("bad", "liquid-solid", {"Q0": 30.0}, cells=32, t_end=5.0)
 CASES = OK + [BAD]
 
 
@@ -100,7 +102,7 @@ def test_failed_case_is_reported_and_the_others_finish(pooled, tmp_path):
     assert list(res.failed) == ["bad"] and "t = 0" in res.failed["bad"]
     assert all(res[c.name].meta["status"] == "complete" for c in OK)
     # the failed run is saved with its last accepted state; the summary names it
-    assert res["bad"].meta["status"] == "failed" and np.all(res["bad"].t == 0)
+    assert res["bad"].meta["status"] == "failed" and 0 < res["bad"].t[-1] == res["bad"].meta["t_reached"] < 0.01
     assert "failed cases (1)" in err and "  bad: step from t = 0" in err
     assert err.count("sweep: [") == len(CASES) and "ETA" in err
     # policy: a failed case with unchanged settings is not rerun unless retry_failed
