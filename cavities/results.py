@@ -47,6 +47,18 @@ DERIVED_GEOMETRY = ("x_phys",)
 #: arrays of result.npz that are per-step series, not snapshot fields
 SERIES = ("energy_t", "energy", "energy_dissipation", "energy_power")
 
+#: the files a run writes into its folder (result.h5: the XDMF's heavy data; movie.gif: --movie)
+RUN_FILES = ("result.npz", "result.json", "result.xdmf", "result.h5", "movie.gif")
+
+
+def remove_run_files(out):
+    """Delete the files of a run in folder ``out`` (:data:`RUN_FILES` and their half-written
+    ``.tmp`` copies), leaving anything else there."""
+    for name in RUN_FILES:
+        for path in (os.path.join(out, name), os.path.join(out, name + ".tmp")):
+            if os.path.exists(path):
+                os.remove(path)
+
 
 @dataclass
 class Result:
@@ -64,7 +76,13 @@ class Result:
             self.geometry["x_phys"] = physical_positions(self.x, self.geometry["delta"])
 
     def __getitem__(self, name):
-        return self.fields[name]
+        """A field's snapshots, or an array of the geometry (``x_phys``, ``volume``, ...)."""
+        if name in self.fields:
+            return self.fields[name]
+        if name in self.geometry:
+            return self.geometry[name]
+        raise KeyError(f"{name!r} is neither a field ({', '.join(self.fields)}) nor geometry "
+                       f"({', '.join(self.geometry)}) of this result")
 
     @property
     def final(self):

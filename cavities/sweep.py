@@ -69,26 +69,21 @@ class Case:
 
 
 def settings_match(meta, case):
-    """A cached run is reused when its status is a finished one and its preset, parameters
-    and scene options (all of them, defaults included), resolution, end time and output
-    times are what ``case`` resolves to now, made by the scene's current discretisation
-    (``Scene.discretisation``): a changed default is recomputed, not silently
-    reused, and a run found under another case's name must agree in every parameter, not
-    only in those the case sets.  A parameter or option the cached run does not list is one
-    added later, whose default keeps the old behaviour."""
-    from .results import jsonable
-    from .scenes import setup  # imports FiPy: the caller has imported it cleanly
+    """A cached run is reused when its status is a finished one and its settings
+    (:data:`cavities.runner.SETTINGS`: preset, parameters and scene options, all of them,
+    defaults included, resolution, end time and output times, the scene's current
+    discretisation, ``Scene.discretisation``) are what ``case`` resolves to now: a changed
+    default is recomputed, not silently reused, and a run found under another case's name must
+    agree in every parameter, not only in those the case sets
+    (:func:`cavities.runner.settings_differences`; a parameter or option the cached run does not
+    list is one added later, whose default keeps the old behaviour)."""
+    from .runner import run_settings, settings_differences  # imports FiPy: the caller has imported it cleanly
+    from .scenes import setup
     if meta.get("scene") != case.scene or meta.get("status") not in FINISHED_STATUSES:
         return False
     scene, resolved, options, cells, t_end, times = setup(case.scene, case.preset, case.set_values,
                                                           case.cells, case.t_end, case.times)
-    params, opts = meta.get("parameters", {}), meta.get("options", {})
-    return (meta.get("preset") == (case.preset or scene.preset)
-            and meta.get("discretisation") == scene.discretisation
-            and meta.get("cells") == jsonable(cells) and meta.get("t_end") == t_end
-            and meta.get("times") == list(times)
-            and all(params.get(k, v) == v for k, v in jsonable(resolved.as_dict()).items())
-            and all(opts.get(k, v) == v for k, v in jsonable(options).items()))
+    return not settings_differences(meta, run_settings(scene, case.preset, resolved, options, cells, t_end, times))
 
 
 class SweepResults(dict):

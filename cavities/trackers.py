@@ -5,12 +5,13 @@ every accepted step of :class:`cavities.stepper.Stepper`: snapshots at requested
 (:class:`Checkpoint`).  ``cavities.runner`` adds the autosave."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 import sys
 import time
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Mapping, Optional
 
 import numpy as np
 
@@ -20,6 +21,14 @@ from .results import SERIES
 class Tracker:
     def start(self, stepper):
         pass
+
+    def checkpoint_state(self) -> Optional[Dict[str, Any]]:
+        """What a checkpoint must keep of this tracker for a resumed run to go on as the
+        uninterrupted one (numpy arrays and JSON-ready values), or None if nothing."""
+        return None
+
+    def restore_checkpoint(self, state: Dict[str, Any]):
+        """Take back what :meth:`checkpoint_state` returned."""
 
     def next_time(self, stepper):
         """The next time the run must land on exactly (inf if none)."""
@@ -47,6 +56,15 @@ class Snapshots(Tracker):
         for k, v in stepper.model.fields().items():
             self.fields.setdefault(k, []).append(np.array(v))
         self.totals.append(stepper.model.totals())
+
+    def checkpoint_state(self):
+        return {"t": np.array(self.t), "totals": json.dumps(self.totals),
+                **{f"field_{k}": np.array(v) for k, v in self.fields.items()}}
+
+    def restore_checkpoint(self, state):
+        self.t = [float(t) for t in state["t"]]
+        self.totals = json.loads(str(state["totals"]))
+        self.fields = {k[len("field_"):]: list(v) for k, v in state.items() if k.startswith("field_")}
 
     def _due(self, stepper):
         """Requested times not yet recorded that the run has reached."""
@@ -92,13 +110,13 @@ class Energy(Tracker):
     def series(self) -> Dict[str, np.ndarray]:
         return {name: np.array(v) for name, v in zip(self.NAMES, (self.t, self.energy, self.dissipation, self.power))}
 
-    def restore(self, data):
-        """Continue the record held in ``data`` (a checkpoint's arrays); rates missing from an
-        older checkpoint are NaN."""
-        self.t, self.energy = [float(v) for v in data["energy_t"]], [float(v) for v in data["energy"]]
-        nan = [float("nan")] * len(self.t)
-        self.dissipation = [float(v) for v in data["energy_dissipation"]] if "energy_dissipation" in data else nan
-        self.power = [float(v) for v in data["energy_power"]] if "energy_power" in data else list(nan)
+    def checkpoint_state(self):
+        return self.series()
+
+    def restore_checkpoint(self, state):
+        """Continue the record held in ``state`` (:meth:`series`)."""
+        self.t, self.energy, self.dissipation, self.power = (
+            [float(v) for v in state[name]] for name in self.NAMES)
 
     def start(self, stepper):
         if not self.t or self.t[-1] < stepper.t:
@@ -161,7 +179,16 @@ class SteadyState(Tracker):
         self._prev = None
 
     def start(self, stepper):
-        self._prev = stepper.model.evolved_values()
+        if self._prev is None:  # (a resumed run has it from the checkpoint)
+            self._prev = stepper.model.evolved_values()
+
+    def checkpoint_state(self):
+        return {"count": self.count, "reached": json.dumps(self.reached),
+                **{f"prev_{k}": v for k, v in (self._prev or {}).items()}}
+
+    def restore_checkpoint(self, state):
+        self.count, self.reached = int(state["count"]), json.loads(str(state["reached"]))
+        self._prev = {k[len("prev_"):]: np.array(v) for k, v in state.items() if k.startswith("prev_")} or None
 
     def after_step(self, stepper, info):
         new = stepper.model.evolved_values()
@@ -176,13 +203,20 @@ class SteadyState(Tracker):
 
 
 class Checkpoint(Tracker):
-    """Save the model state, t and dt (and the predictor's last step) to ``path`` every
-    ``every`` seconds, with the snapshots recorded so far when ``snapshots`` is given, so that
-    a resumed run's result holds the whole record."""
+    """Save the run to ``path`` every ``every`` seconds of wall time and when it ends (also
+    when it is interrupted: the stepper is back at its last accepted state then): the model's
+    state, t, dt, the predictor's last two steps, the step statistics, the state of each tracker
+    in ``trackers`` (``{name: tracker}``; ``snapshots`` and ``energy`` are two of them, so that a
+    resumed run's result holds the whole record) and ``info()`` (a JSON-ready dict: the runner's
+    settings of the run and the wall time of its parts).  A run resumed from it takes the same
+    steps as the uninterrupted run."""
 
     def __init__(self, path, every=30.0, snapshots: Optional["Snapshots"] = None,
-                 energy: Optional[Energy] = None):
-        self.path, self.every, self.snapshots, self.energy = path, every, snapshots, energy
+                 energy: Optional[Energy] = None, trackers: Optional[Mapping[str, Tracker]] = None,
+                 info=None):
+        self.path, self.every, self.info = path, every, info
+        self.trackers = {k: v for k, v in (("snapshots", snapshots), ("energy", energy)) if v is not None}
+        self.trackers.update(trackers or {})
         self._last = 0.0
 
     def start(self, stepper):
@@ -196,12 +230,13 @@ class Checkpoint(Tracker):
                 prev, prev_dt = history[key]
                 state.update({f"{prefix}_{k}": v for k, v in prev.items()}, **{f"{prefix}_dt": prev_dt})
         state["nonsmooth"] = history["nonsmooth"]
-        snaps = self.snapshots
-        if snaps is not None:
-            state.update(snap_t=np.array(snaps.t), snap_totals=json.dumps(snaps.totals),
-                         **{f"snap_{k}": np.array(v) for k, v in snaps.fields.items()})
-        if self.energy is not None:
-            state.update(self.energy.series())
+        stats = dataclasses.asdict(stepper.stats)
+        state["stats"] = json.dumps(stats)
+        for name, tracker in self.trackers.items():
+            for key, value in (tracker.checkpoint_state() or {}).items():
+                state[f"tracker__{name}__{key}"] = value
+        if self.info is not None:
+            state["info"] = json.dumps(self.info())
         tmp = self.path + ".tmp.npz"   # written whole, then renamed: a kill never leaves half a file
         np.savez(tmp, t=stepper.t, dt=stepper.dt, **state)
         os.replace(tmp, self.path)
@@ -216,28 +251,38 @@ class Checkpoint(Tracker):
         self.save(stepper)
 
     @staticmethod
-    def load(path, stepper, snapshots: Optional["Snapshots"] = None, energy: Optional[Energy] = None):
-        """Restore ``stepper`` (and ``snapshots`` and ``energy``, if the checkpoint holds them;
-        returns whether it held the snapshots) from ``path``."""
-        data = np.load(path)
-        if energy is not None and "energy_t" in data.files:
-            energy.restore({k: data[k] for k in Energy.NAMES if k in data.files})
-        state = {k[len("state_"):]: data[k] for k in data.files if k.startswith("state_")}
+    def read_info(path):
+        """The ``info`` saved with the checkpoint at ``path`` and its time: (info or None, t),
+        without reading its fields."""
+        with np.load(path) as data:
+            info = json.loads(str(data["info"])) if "info" in data.files else None
+            return info, float(data["t"])
+
+    @staticmethod
+    def load(path, stepper, snapshots: Optional["Snapshots"] = None, energy: Optional[Energy] = None,
+             trackers: Optional[Mapping[str, Tracker]] = None):
+        """Restore ``stepper`` (its model, time, step, predictor history and statistics) and each
+        tracker (``snapshots``, ``energy`` and ``trackers``, under the names they were saved
+        with) from ``path``."""
+        every = {k: v for k, v in (("snapshots", snapshots), ("energy", energy)) if v is not None}
+        every.update(trackers or {})
+        with np.load(path) as npz:
+            data = {k: npz[k] for k in npz.files}
+        state = {k[len("state_"):]: v for k, v in data.items() if k.startswith("state_")}
         stepper.model.set_state(state)
         stepper.t = float(data["t"])
         stepper.dt = float(data["dt"])
         stepper.model.set_time(stepper.t)
-        history = {"nonsmooth": bool(data["nonsmooth"]) if "nonsmooth" in data.files else False}
+        history = {"nonsmooth": bool(data["nonsmooth"])}
         for key, prefix in (("previous", "prev"), ("previous2", "prev2")):
-            if f"{prefix}_dt" in data.files:
-                prev = {k[len(prefix) + 1:]: data[k] for k in data.files
+            if f"{prefix}_dt" in data:
+                prev = {k[len(prefix) + 1:]: v for k, v in data.items()
                         if k.startswith(prefix + "_") and k != f"{prefix}_dt"}
                 history[key] = (prev, float(data[f"{prefix}_dt"]))
         stepper.restore_predictor_history(history)
-        if snapshots is None or "snap_t" not in data.files:
-            return False
-        snapshots.t = [float(t) for t in data["snap_t"]]
-        snapshots.totals = json.loads(str(data["snap_totals"]))
-        snapshots.fields = {k[len("snap_"):]: list(data[k]) for k in data.files
-                            if k.startswith("snap_") and k not in ("snap_t", "snap_totals")}
-        return True
+        stepper.stats = type(stepper.stats)(**json.loads(str(data["stats"])))
+        for name, tracker in every.items():
+            prefix = f"tracker__{name}__"
+            saved = {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+            if saved:
+                tracker.restore_checkpoint(saved)

@@ -142,7 +142,8 @@ def test_a_bdf2_run_resumed_from_its_checkpoint_is_the_uninterrupted_run(tmp_pat
     Checkpoint.load(ck, st2)
     st2.run(2e-4)
     assert st0.stats.first_order_steps < st0.stats.steps  # BDF2 steps were taken
-    assert st1.stats.steps + st2.stats.steps == st0.stats.steps
+    assert st2.stats.steps == st0.stats.steps  # the statistics come with the checkpoint: the whole run's
+    assert 0 < st1.stats.steps < st2.stats.steps
     np.testing.assert_array_equal(np.asarray(again.phi_g.value), np.asarray(straight.phi_g.value))
 
 
@@ -255,7 +256,7 @@ def test_a_step_whose_updates_are_all_damped_fails_saying_so():
                  solver=object())
     with pytest.raises(RunFailed, match=r"no convergence in 4 sweeps \(update .*\): 4 of them damped"):
         st.step()
-    assert st.stats.reasons == {"no convergence in # sweeps (update #)": 2}  # the category is unchanged
+    assert st.stats.reasons == {"no convergence in max_sweeps sweeps": 2}  # the category is unchanged
 
 
 class _Relaxing:
@@ -346,7 +347,7 @@ def test_a_step_whose_time_error_is_certain_to_fail_is_rejected_before_convergin
     st.dt = 3e-3  # s dt = 0.3: error about 1.5
     sweeps = st.stats.sweeps
     info = st.step()
-    assert st.stats.reasons == {"time error # > # (after # sweeps)": 1}
+    assert st.stats.reasons == {"time error > 1": 1}
     assert st.stats.sweeps - sweeps < 20 + 10  # the converged attempt alone takes ~ 40 sweeps
     assert info.time_error < 1.0 and info.dt < 3e-3
 
