@@ -1,4 +1,7 @@
-"""Command line: ``cavities list | run | figure | replot | stability | reduced | toy``.
+"""cavities: run a scene, make or re-plot a thesis figure, or ask a quick calculator.
+
+Commands: list, run, movie, figure, replot, stability, reduced, toy, coexistence
+(``cavities COMMAND --help`` for each).
 
 FiPy inspects ``sys.argv`` for its own flags (``--petsc``, ``--inline``,
 ``--cache``, ...) when it is imported.  This module parses our arguments first
@@ -12,6 +15,7 @@ import json
 import os
 import sys
 
+from .cli_options import add_figure_options, default_figures_dir, out_help
 from .fipy_env import import_fipy_cleanly
 from .parameters import ParameterError
 from .results import jsonable
@@ -68,44 +72,53 @@ def _cells(text):
     raise ParameterError(f"--cells expects N or NXxNY (whole numbers), got {text!r}")
 
 
-def add_figure_options(ap, out="figures"):
-    """The options of making figures, shared by ``cavities figure`` and ``runs/chapterN.py``."""
-    ap.add_argument("--quick", action="store_true", help="low-resolution preview, into <out>/quick/")
-    ap.add_argument("--out", default=out)
-    ap.add_argument("--quiet", action="store_true")
-    ap.add_argument("--cases", nargs="+", metavar="PATTERN",
-                    help="compute only the cases whose names match these shell patterns (e.g. 'a:D=0.35,*'); "
-                         "plot from all the figure's cases on disk")
-    ap.add_argument("--workers", type=int, metavar="N",
-                    help="processes for the simulation sweeps (default: one per core)")
-    ap.add_argument("--format", nargs="+", default=[], metavar="FMT",
-                    help="also write the figure as pdf and/or svg (the PNG is always written)")
+EPILOG = """examples:
+  cavities list
+  cavities run gas-liquid --cells 400 --t-end 0.01 --out run/gl
+  cavities run formation --set D=1 chi_gs=2 --out run/f --checkpoint run/f.ckpt.npz
+  cavities figure fig2_5
+  cavities stability --preset fig3_1 --set D=1.5 --json"""
 
 
 def build_parser():
-    ap = argparse.ArgumentParser(prog="cavities", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
-    sub.add_parser("list", help="scenes, presets, parameters and figures")
+    ap = argparse.ArgumentParser(prog="cavities", description=__doc__.splitlines()[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub.add_parser("list", help="scenes (with the parameters and options each uses), parameters, presets, figures")
     r = sub.add_parser("run", help="run a scene and save result.npz/result.json")
-    r.add_argument("scene")
-    r.add_argument("--preset")
-    r.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
+    r.add_argument("scene", help="a scene name (cavities list)")
+    r.add_argument("--preset", help="the parameters and options of a thesis figure (default: the scene's own; "
+                   "cavities list)")
+    r.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
+                   help="parameters (thesis symbols: D=1 chi_gs=2; Gamma sets Gamma1 = Gamma2 = Gamma3) and "
+                        "scene options (seed=3, time_rtol=0.01); repeatable; a parameter the scene does not use "
+                        "is refused")
     r.add_argument("--cells", metavar="N|NXxNY", help="resolution: N cells (1D) or NXxNY (a 2D grid, "
                    "for the scenes that run in 2D: cavities list)")
     r.add_argument("--mesh", metavar="FILE", help="a 2D mesh file (Gmsh .msh 2.2/4.1 or any format meshio reads) "
                    "instead of --cells, for the scenes that take one (cavities list)")
-    r.add_argument("--t-end", type=float)
-    r.add_argument("--times")
-    r.add_argument("--out", default="run")
-    r.add_argument("--format", choices=("npz", "xdmf"), default="npz")
+    r.add_argument("--t-end", type=float, metavar="T",
+                   help="end time (default: the scene's, or the last of --times when only --times is given)")
+    r.add_argument("--times", metavar="T1,T2,...",
+                   help="comma-separated snapshot times, e.g. 0,0.1,0.2 (default: the scene's, up to the end time)")
+    r.add_argument("--out", default="run", metavar="DIR",
+                   help="folder of result.npz and result.json (default: ./run); a folder that holds another "
+                        "run's results is refused unless --overwrite")
+    r.add_argument("--overwrite", action="store_true",
+                   help="replace another run's results in --out (its result.*, movie.gif are removed first)")
+    r.add_argument("--format", choices=("npz", "xdmf"), default="npz",
+                   help="xdmf: also result.xdmf + result.h5, a time series for ParaView (default: npz only)")
     r.add_argument("--solver", help="linear solver: lu (the 1D default), lu-symmetric (the 2D default below 100x100 cells) or "
                    "schur-amg (GMRES + AMG for Cahn-Hilliard pairs; the 2D default from 100x100 cells)")
     r.add_argument("--solver-rtol", type=float, metavar="RTOL",
                    help="schur-amg: GMRES's tolerance relative to the right-hand side (default 1e-8)")
     r.add_argument("--precision", choices=("double", "single"), default="double",
                    help="storage precision of the fields in result.npz (single: float32)")
-    r.add_argument("--checkpoint", help="checkpoint file (.npz) written during the run")
-    r.add_argument("--resume", action="store_true", help="continue from --checkpoint")
+    r.add_argument("--checkpoint", metavar="FILE",
+                   help="checkpoint file (.npz), written every 30 s and when the run ends, fails or is interrupted")
+    r.add_argument("--resume", action="store_true",
+                   help="continue from --checkpoint if it exists (it must be this run's: same scene, parameters, "
+                        "options, cells; a later --t-end is allowed); the result is the whole run")
     r.add_argument("--quiet", action="store_true", help="no progress line")
     r.add_argument("--movie", nargs="?", const="", metavar="FIELD",
                    help="2D runs: also write <out>/movie.gif of FIELD's snapshots (default: the first field)")
@@ -113,14 +126,14 @@ def build_parser():
     mv.add_argument("run", help="the run's folder (result.npz, result.json)")
     mv.add_argument("--field", help="the field to show (default: the first)")
     mv.add_argument("--out", help="the GIF (default <run>/movie.gif)")
-    mv.add_argument("--fps", type=float, default=4.0)
+    mv.add_argument("--fps", type=float, default=4.0, help="frames per second (default 4)")
     f = sub.add_parser("figure", help="compute (if needed) and plot a thesis figure")
-    f.add_argument("id")
+    f.add_argument("id", help="a figure id (cavities list)")
     add_figure_options(f)
     p = sub.add_parser("replot", help="re-plot a figure from its saved data only")
-    p.add_argument("id")
-    p.add_argument("--quick", action="store_true")
-    p.add_argument("--out", default="figures")
+    p.add_argument("id", help="a figure id (cavities list)")
+    p.add_argument("--quick", action="store_true", help="the low-resolution preview's data, in <out>/quick/")
+    p.add_argument("--out", default=default_figures_dir(), help=out_help(default_figures_dir()))
     p.add_argument("--format", nargs="+", default=[], metavar="FMT",
                    help="also write the figure as pdf and/or svg (the PNG is always written)")
     calculators = {
@@ -134,8 +147,9 @@ def build_parser():
     }
     for name, text in calculators.items():
         c = sub.add_parser(name, help=text)
-        c.add_argument("--preset")
-        c.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE")
+        c.add_argument("--preset", help="the parameters of a thesis figure (cavities list)")
+        c.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
+                       help="parameters and the calculator's settings")
         c.add_argument("--json", action="store_true", help="print one JSON object")
     return ap
 
@@ -171,20 +185,23 @@ def _list():
     for s in scenes.SCENES.values():
         print(f"  {s.name:18s} {s.description}  [{s.equations}; preset {s.preset}; cells {s.cells}; "
               f"t_end {s.t_end:g}; {' or '.join(f'{d}D' for d in s.dims)}{'; --mesh FILE' if s.mesh_files else ''}]")
+        used = s.parameters_used(scenes.setup(s.name)[2])
+        print(f"      parameters it uses (with its preset's options): {', '.join(used)}")
         for k, o in s.options.items():
             print(f"      {k:16s} default {o.default!r:8}  range {o.allowed if o.allowed else 'any'}  {o.doc}")
-    print("parameters (--set NAME=VALUE; Gamma sets Gamma1 = Gamma2 = Gamma3):")
+    print("parameters (--set NAME=VALUE; Gamma sets Gamma1 = Gamma2 = Gamma3; a scene refuses those it does not use):")
     for k, (doc, rng, default) in parameters.describe().items():
         print(f"  {k:10s} default {default:<8g} range {rng:22s} {doc}")
     print("presets:", ", ".join(parameters.PRESETS))
     print("figures:", ", ".join(figures.FIGURES))
 
 
-def _movie(result, field, path, fps=4.0):
-    """Write ``path`` (a GIF of ``field``), or raise ParameterError naming what is wrong."""
+def _movie(result, field, path, fps=4.0, asked_by="--movie"):
+    """Write ``path`` (a GIF of ``field``), or raise ParameterError naming what is wrong
+    (``asked_by``: the option or command that asked for it)."""
     from .figures.fields2d import write_movie
     if result.x.ndim != 2:
-        raise ParameterError("--movie needs a 2D run (cells NXxNY); this run is 1D")
+        raise ParameterError(f"{asked_by} needs a 2D run (cells NXxNY or a mesh file); this run is 1D")
     if field is not None and field not in result.fields:
         raise ParameterError(f"field = {field!r} is not a field of this run; allowed: {', '.join(result.fields)}")
     if not fps > 0:
@@ -212,11 +229,13 @@ def main(argv=None):
             _list()
         elif args.command == "run":
             from . import runner
+            if args.resume and not args.checkpoint:
+                raise ParameterError("--resume needs --checkpoint FILE (the checkpoint to continue from)")
             res = runner.run(args.scene, preset=args.preset, set_values=_set_pairs(args.set),
                              cells=_cells(args.cells), t_end=args.t_end, times=_times(args.times),
                              out=args.out, fmt=args.format, precision=args.precision, progress=not args.quiet,
                              checkpoint=args.checkpoint, resume=args.resume, solver=args.solver,
-                             mesh=args.mesh, solver_rtol=args.solver_rtol)
+                             mesh=args.mesh, solver_rtol=args.solver_rtol, overwrite=args.overwrite)
             m = res.meta
             summary = {"out": args.out, "status": m["status"], "t_reached": m["t_reached"],
                        "wall_time": round(m["wall_time"], 3), **m["stats"]}
@@ -225,8 +244,12 @@ def main(argv=None):
             print(json.dumps(summary))
         elif args.command == "movie":
             from .results import Result
+            if not all(os.path.isfile(os.path.join(args.run, f)) for f in ("result.npz", "result.json")):
+                raise ParameterError(f"run = {args.run!r} is not a run's folder: it holds no result.npz and "
+                                     "result.json (cavities run ... --out DIR writes them)")
             res = Result.load(args.run)
-            print(_movie(res, args.field, args.out or os.path.join(args.run, "movie.gif"), args.fps))
+            print(_movie(res, args.field, args.out or os.path.join(args.run, "movie.gif"), args.fps,
+                         asked_by="cavities movie"))
         elif args.command == "figure":
             from . import figures
             print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,

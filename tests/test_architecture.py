@@ -64,7 +64,7 @@ def test_the_analysis_layer_and_the_figure_pipeline_import_without_fipy(module):
 
 #: docs/architecture.md's layers: a module may import its own layer and the ones below
 LAYERS = {
-    0: ("__init__", "parameters", "physics", "results", "interrupts", "errors", "fipy_env"),
+    0: ("__init__", "parameters", "physics", "results", "interrupts", "errors", "fipy_env", "cli_options"),
     1: ("analysis",),
     2: ("faces", "fipy_fast", "terms", "solvers"),
     3: ("domains", "models", "stepper", "trackers"),
@@ -106,6 +106,19 @@ def _imports(path, tree):
             for a in node.names:
                 if a.name.startswith("cavities."):
                     yield a.name, node.lineno
+
+
+def test_no_two_parts_of_the_package_import_each_other():
+    """No import cycle between the package's top-level parts (modules, or subpackages as one),
+    lazy imports included: ``cli`` and ``figures.chapters`` used to import each other (through
+    ``add_figure_options``, now in ``cli_options``)."""
+    top = lambda mod: mod.split(".")[1] if mod.startswith("cavities.") else mod
+    edges = set()
+    for path, tree in _sources():
+        here = path.split(os.sep)[0].removesuffix(".py")
+        edges.update((here, top(mod)) for mod, _ in _imports(path, tree) if top(mod) != here)
+    both = sorted({tuple(sorted(e)) for e in edges if e[::-1] in edges})
+    assert not both, both
 
 
 def test_no_module_imports_a_higher_layer():

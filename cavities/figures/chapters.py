@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import sys
 
-from ..cli import add_figure_options
+from ..cli_options import add_figure_options
 from ..parameters import ParameterError
 from . import pipeline
 from .pipeline import AnalyticFigure, check_formats, compute_together, make
@@ -21,9 +21,10 @@ CHAPTERS = {
 }
 
 
-def chapter_main(chapter, argv=None, out="figures"):
+def chapter_main(chapter, argv=None, out=None):
     """The body of ``runs/chapterN.py``: make each figure of the chapter
-    (``--quick``, ``--out``, ``--quiet``, ``--only``, ``--cases``, ``--workers``, ``--format``)."""
+    (``--quick``, ``--out`` (default: the repository's figures/), ``--quiet``, ``--only``, ``--cases``,
+    ``--workers``, ``--format``)."""
     import argparse
     import time
     fig_ids = CHAPTERS[chapter]
