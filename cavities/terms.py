@@ -1,7 +1,7 @@
 """FiPy building blocks for Newton-linearised split Cahn-Hilliard equations (the science
 terms; FiPy's faster builds are :mod:`cavities.fipy_fast`).
 
-Two measured facts (``shared/FIPY_NOTES.md``) shape this module:
+Two facts of FiPy 4.0.3, measured (docs/numerics.md, docs/performance.md), shape this module:
 
 * FiPy's :class:`~fipy.terms.implicitSourceTerm.ImplicitSourceTerm` puts a
   coefficient in the matrix only where its sign strengthens the diagonal and

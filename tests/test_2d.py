@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from cavities import cli, models, runner, scenes
+from figure_regression import compare_nested
 from cavities.parameters import ParameterError
 from cavities.results import Result
 from cavities.stepper import Stepper
@@ -220,7 +221,8 @@ def test_the_committed_2d_spinodal_figure(tmp_path):
     shutil.copytree(os.path.join(repo, "figures", "data", "fig2d_spinodal"),
                     os.path.join(tmp_path, "data", "fig2d_spinodal"))
     figures.replot("fig2d_spinodal", str(tmp_path))
-    assert json.load(open(os.path.join(tmp_path, "fig2d_spinodal.json"))) == s
+    # the same numbers, to the last bits a BLAS or LAPACK build may change (the fit's lstsq)
+    compare_nested(json.load(open(os.path.join(tmp_path, "fig2d_spinodal.json"))), s, rel=1e-12)
 
 
 def test_the_gmres_tolerance_is_checked_before_any_work():

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from cavities import domains, models, physics, runner, scenes
+from figure_regression import compare_nested
 from cavities.parameters import ParameterError
 from cavities.stepper import Stepper
 from cavities.trackers import Energy
@@ -173,4 +174,4 @@ def test_the_committed_injection_figure():
         shutil.copytree(os.path.join(repo, "figures", "data", "fig2d_injection"),
                         os.path.join(tmp, "data", "fig2d_injection"))
         figures.replot("fig2d_injection", tmp)
-        assert json.load(open(os.path.join(tmp, "fig2d_injection.json"))) == s
+        compare_nested(json.load(open(os.path.join(tmp, "fig2d_injection.json"))), s, rel=1e-12)  # (last bits: BLAS)
