@@ -33,7 +33,8 @@ def main(argv=None):
     import scipy.sparse as sp
     from scipy.sparse.linalg import LinearOperator, gmres, splu
     from cavities import runner
-    from cavities.fipy_fast import SymmetricOrderLUSolver, factored_cahn_hilliard_preconditioner
+    from cavities.fipy_fast import SymmetricOrderLUSolver
+    from cavities.linalg import factored_cahn_hilliard_preconditioner
 
     systems = []
 

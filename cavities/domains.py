@@ -270,6 +270,17 @@ class MeshFile2D(Domain):
         return dict(super().describe(), path=self.path, width=self.width, origin=[float(v) for v in self.origin])
 
 
+def gmsh_disk(radius, cell_size):
+    """A :class:`MeshFile2D` of a Gmsh disk of ``radius`` (triangles of size ``cell_size``, centred
+    at (radius, radius)), meshed in a temporary file."""
+    import os
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        domain = MeshFile2D(disk_mesh_file(os.path.join(tmp, "disk.msh"), radius, cell_size))
+    domain.path = f"gmsh disk, radius {radius:g}, cell size {cell_size:g}"
+    return domain
+
+
 def disk_mesh_file(path, radius, cell_size):
     """Write a Gmsh mesh of triangles of a disk of ``radius`` centred at (radius, radius), cell
     size ``cell_size`` (the ``gmsh`` package's own kernel, no executable), to ``path``."""

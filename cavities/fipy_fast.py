@@ -43,6 +43,7 @@ from fipy.variables.faceGradVariable import _FaceGradVariable
 from fipy.variables.meshVariable import MeshVariable as _MeshVariable
 from fipy.variables.variable import Variable as _Variable
 
+from . import linalg
 from .faces import face_geometry
 
 
@@ -556,23 +557,18 @@ class LinearLUSolver(fp.LinearLUSolver):
 
 
 class SymmetricOrderLUSolver(LinearLUSolver):
-    """LU for meshes of dimension > 1: FiPy's solve (scaled by the largest diagonal entry,
-    iterative refinement to the tolerance) with a symmetric fill-reducing ordering (minimum
-    degree on A^T + A) and diagonal pivots instead of COLAMD with partial pivoting, which on
-    a 2D grid lets the pivoting undo the ordering.  On the coupled Cahn-Hilliard pair at 64^2
-    the factors hold half the entries and factorise about 3x faster; the refinement sweeps
-    take the solve to the same tolerance (docs/performance.md, "2D").  A zero pivot (a
-    matrix without a dominant diagonal) raises, as FiPy's LU does for a singular matrix.
-    In stock mode FiPy's own LU runs."""
+    """LU for meshes of dimension > 1 (:func:`cavities.linalg.symmetric_order_lu`): FiPy's solve
+    (scaled by the largest diagonal entry, iterative refinement to the tolerance) with a
+    symmetric fill-reducing ordering and diagonal pivots instead of COLAMD with partial
+    pivoting.  In stock mode FiPy's own LU runs."""
 
     def _solve_(self, L, x, b):
         if not shortcuts_on():
             return super()._solve_(L, x, b)
-        from scipy.sparse.linalg import splu
         maxdiag = max(numerix.absolute(L.diagonal()))
         L, b = L * (1 / maxdiag), b * (1 / maxdiag)
         tolerance_scale, _ = self._adaptTolerance(L, x, b)
-        LU = splu(L.asformat("csc"), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, relax=1, panel_size=10)
+        LU = linalg.symmetric_order_lu(L)
         for iteration in range(min(self.iterations, 10)):
             residual_vector, residual = self._residualVectorAndNorm(L, x, b)
             if residual <= self.tolerance * tolerance_scale:
@@ -583,54 +579,16 @@ class SymmetricOrderLUSolver(LinearLUSolver):
         return x
 
 
-def factored_cahn_hilliard_preconditioner(Acc, G, Hneg, W):
-    """The two second-order M-matrices E_1 = sqrt(D W) + s G and E_2 = sqrt(D W) + kappa K/s
-    whose product E_1 W^-1 E_2 approximates the Schur complement of a Cahn-Hilliard pair
-    (:class:`SchurAMGSolver`), from its blocks: Acc (D + Newton terms), G (the mobility stiffness),
-    Hneg (-(kappa K + f'' W)) and the diagonal W.  G and kappa K enter with zero row sums (their
-    Laplacian parts), so f'' and the Newton terms are left out."""
-    kK = -(Hneg - sp.diags(Hneg.diagonal()))               # kappa K's off-diagonal part ...
-    kK = (kK - sp.diags(np.asarray(kK.sum(axis=1)).ravel())).tocsr()  # ... with zero row sums
-    Gs = (G - sp.diags(np.asarray(G.sum(axis=1)).ravel())).tocsr()    # G with zero row sums
-    root = np.sqrt(np.abs(Acc.diagonal()) * W)
-    s = np.sqrt(max(kK.diagonal().mean(), 1e-300) / max(Gs.diagonal().mean(), 1e-300))
-    return (sp.diags(root) + s * Gs).tocsr(), (sp.diags(root) + kK / s).tocsr()
-
-
 class SchurAMGSolver(LinearLUSolver):
-    """GMRES with an algebraic-multigrid preconditioner for a coupled Cahn-Hilliard pair on a
-    mesh of dimension > 1 (``--solver schur-amg``): the system of one conserved field c and its
-    potential mu,
+    """FiPy's solver interface to :class:`cavities.linalg.SchurAMG`, GMRES on the exact Schur
+    complement of a coupled Cahn-Hilliard pair with a factored AMG preconditioner
+    (``--solver schur-amg``); any other system, and a solve GMRES does not converge on, is solved
+    by :class:`SymmetricOrderLUSolver` (and so are the next ``lu_after_failure`` solves: none,
+    since the restarts made failures rare; ``stats`` counts them).  ``rtol``, ``restart``,
+    ``maxiter`` and ``reuse`` are the algorithm's (set per solver).  In stock mode FiPy's LU."""
 
-        [ D + N   G ] [c ]   [r_c]     D: the transient diagonal, N: Newton convection terms,
-        [ -H      W ] [mu] = [r_mu]    G: the mobility stiffness, W: diagonal (cell volumes),
-                                       H: kappa K + F W (K the stiffness, F = diag f''),
-
-    is reduced exactly to c by the diagonal W (the Schur complement S = D + N + G W^-1 H, a
-    13-point operator), S is solved with GMRES, then mu = W^-1 (r_mu + H c).  The preconditioner
-    is S without the Newton and f'' parts, factored into two second-order operators,
-    P = E_1 W^-1 E_2 with E_1 = sqrt(D W) + s G and E_2 = sqrt(D W) + (kappa K)/s (its cross
-    terms are the error: the eigenvalues of P^-1 (D + G W^-1 kappa K) lie in [1/2, 1] for
-    commuting parts), each E inverted by one V-cycle of pyamg's smoothed aggregation; s balances
-    the two (sqrt of the ratio of their mean diagonals).  The hierarchies are kept while the
-    operators' diagonals stay within 20 % of those they were built for (it is only a
-    preconditioner).  A matrix of another shape (not 2N with a diagonal W: the three-field
-    Darcy system, 1D) is solved by :class:`SymmetricOrderLUSolver` instead; in stock mode FiPy's LU.
-    ``rtol``: GMRES's tolerance relative to the reduced right-hand side; a solve that does not
-    reach it in ``restart`` x ``maxiter`` iterations is done by LU, and so are the next
-    ``lu_after_failure`` solves (none since the restarts made failures rare: at 256^2 each LU
-    solve costs as much as ten GMRES ones; ``stats`` counts them).  After GMRES, c is shifted by the
-    constant that makes the residual sum to zero (the row sum of the field's equation is its
-    total balance: the flux terms' columns sum to zero), so the field is conserved to round-off
-    whatever ``rtol``.  The V-cycles smooth by one forward Gauss-Seidel sweep down and one
-    backward sweep up (symmetric, half pyamg's default work for 10-20 % more iterations)."""
-
-    rtol = 1e-8
-    restart = 60
-    #: restart cycles: scipy's GMRES stops a cycle when the preconditioned residual is small and
-    #: checks the true one only at its end, so one cycle often ends a hair above rtol
-    maxiter = 4
-    reuse = 0.2
+    rtol, restart, maxiter, reuse = (linalg.SchurAMG.rtol, linalg.SchurAMG.restart, linalg.SchurAMG.maxiter,
+                                     linalg.SchurAMG.reuse)
     #: after a solve GMRES did not converge on, this many solves go straight to LU
     lu_after_failure = 0
 
@@ -638,12 +596,7 @@ class SchurAMGSolver(LinearLUSolver):
         if not shortcuts_on():
             return super()._solve_(L, x, b)
         A = L.matrix.tocsr() if hasattr(L, "matrix") else sp.csr_matrix(L)
-        n = A.shape[0] // 2
-        blocks = None
-        if A.shape[0] == 2 * n and n:
-            W = A[n:, n:]
-            if (W - sp.diags(W.diagonal())).count_nonzero() == 0 and np.all(W.diagonal() > 0):
-                blocks = A[:n, :n], A[:n, n:], A[n:, :n], W.diagonal()
+        blocks = linalg.cahn_hilliard_blocks(A)
         self.stats = getattr(self, "stats", {"solves": 0, "iterations": 0, "lu_fallbacks": 0, "lu_direct": 0})
         self.stats["solves"] += 1
         if blocks is None:
@@ -652,54 +605,15 @@ class SchurAMGSolver(LinearLUSolver):
             self._lu_solves_left -= 1
             self.stats["lu_direct"] += 1
             return SymmetricOrderLUSolver._solve_(self, L, x, b)
-        self._L = L
-        return self._schur_solve(blocks, x, b)
-
-    def _schur_solve(self, blocks, x, b):
-        from scipy.sparse.linalg import LinearOperator, gmres
-        Acc, G, Hneg, W = blocks
-        n = len(W)
-        Winv = 1.0 / W
-        S = (Acc - G @ sp.diags(Winv) @ Hneg).tocsr()
-        r_c, r_mu = b[:n], b[n:]
-        rhs = r_c - G @ (Winv * r_mu)
-        E1, E2 = factored_cahn_hilliard_preconditioner(Acc, G, Hneg, W)
-        h1, h2 = self._hierarchies(E1, E2)
-        precondition = LinearOperator((n, n), matvec=lambda r: h2.solve(W * h1.solve(r, maxiter=1, tol=1e-30),
-                                                                            maxiter=1, tol=1e-30))
-        iterations = [0]
-        c, info = gmres(S, rhs, x0=x[:n].copy(), M=precondition, rtol=self.rtol, atol=0.0, restart=self.restart,
-                        maxiter=self.maxiter, callback=lambda rk: iterations.__setitem__(0, iterations[0] + 1),
-                        callback_type="pr_norm")
-        stats = self.stats
-        stats["iterations"] += iterations[0]
-        if info != 0:  # far inside the spinodal at a large step the preconditioner is poor: LU,
-            stats["lu_fallbacks"] += 1  # and LU for the next solves too before GMRES is tried again
+        schur = getattr(self, "_schur", None)
+        if schur is None:
+            schur = self._schur = linalg.SchurAMG()
+        schur.rtol, schur.restart, schur.maxiter, schur.reuse = self.rtol, self.restart, self.maxiter, self.reuse
+        solved, iterations, residual = schur.solve(blocks, x, b)
+        self.stats["iterations"] += iterations
+        if solved is None:  # far inside the spinodal at a large step the preconditioner is poor: LU,
+            self.stats["lu_fallbacks"] += 1  # and LU for the next solves too before GMRES is tried again
             self._lu_solves_left = self.lu_after_failure
-            return SymmetricOrderLUSolver._solve_(self, self._L, x, b)
-        r = rhs - S @ c
-        row_sums = np.asarray(S.sum(axis=1)).ravel()  # S 1: what a uniform shift of c adds
-        total = row_sums.sum()                          # 1^T S 1
-        if total != 0.0:
-            shift = r.sum() / total
-            c += shift
-            r -= shift * row_sums
-        x[:n] = c
-        x[n:] = Winv * (r_mu - Hneg @ c)
-        residual = float(np.linalg.norm(r))
-        self._setConvergence(suite="scipy", code=0, iterations=iterations[0], residual=residual)
-        return x
-
-    def _hierarchies(self, E1, E2):
-        import pyamg
-        old = getattr(self, "_amg", None)
-        d1, d2 = E1.diagonal(), E2.diagonal()
-        if old is not None and len(old[0]) == len(d1) and \
-                np.max(np.abs(d1 / old[0] - 1)) < self.reuse and np.max(np.abs(d2 / old[1] - 1)) < self.reuse:
-            return old[2], old[3]
-        kw = dict(symmetry="symmetric", max_coarse=500, presmoother=("gauss_seidel", {"sweep": "forward"}),
-                  postsmoother=("gauss_seidel", {"sweep": "backward"}))
-        h1 = pyamg.smoothed_aggregation_solver(E1, **kw)
-        h2 = pyamg.smoothed_aggregation_solver(E2, **kw)
-        self._amg = (d1, d2, h1, h2)
-        return h1, h2
+            return SymmetricOrderLUSolver._solve_(self, L, x, b)
+        self._setConvergence(suite="scipy", code=0, iterations=iterations, residual=residual)
+        return solved

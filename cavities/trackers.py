@@ -16,7 +16,7 @@ from typing import Any, Dict, List, Mapping, Optional
 import numpy as np
 
 from .parameters import POSITIVE, check
-from .results import SERIES
+from .results import SERIES, jsonable
 
 class Tracker:
     def start(self, stepper):
@@ -286,3 +286,109 @@ class Checkpoint(Tracker):
             saved = {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
             if saved:
                 tracker.restore_checkpoint(saved)
+
+
+class Breakthrough(Tracker):
+    """The volume balance of a run with sources and an outlet, and its breakthrough: after every
+    accepted step, the gas in the medium, the gas injected and the gas that has left (the
+    outlet's discrete flux times the step: backward Euler's own balance, exact to the solver
+    tolerance), and the time the injected ``fluid`` first reaches the outlet (its saturation
+    above 1/2 in a cell beside it).
+    With ``stop``, the run ends there.  ``info``: the balance and the breakthrough time."""
+
+    status = "breakthrough"
+
+    def __init__(self, stop=True, fluid="gas"):
+        self.stop_at_breakthrough, self.fluid = stop, fluid
+        self.reached, self.info = None, None
+        self.t, self.gas, self.injected, self.out = [], [], [], []
+
+    def _record(self, stepper, dt):
+        m = stepper.model
+        phi = m.params.phi0
+        gas_in, _ = m.injection()
+        gas_out, _ = m.outflow()
+        self.t.append(stepper.t)
+        self.gas.append(m.totals()["gas"])
+        self.injected.append((self.injected[-1] if self.injected else 0.0) + phi * gas_in * dt)
+        self.out.append((self.out[-1] if self.out else 0.0) + phi * gas_out * dt)
+
+    def start(self, stepper):
+        if not self.t:
+            self._record(stepper, 0.0)
+
+    def checkpoint_state(self):
+        return {"record": json.dumps({"t": self.t, "gas": self.gas, "injected": self.injected, "out": self.out,
+                                      "reached": self.reached, "info": self.info})}
+
+    def restore_checkpoint(self, state):
+        record = json.loads(str(state["record"]))
+        self.t, self.gas, self.injected, self.out = (record[k] for k in ("t", "gas", "injected", "out"))
+        self.reached, self.info = record["reached"], record["info"]
+
+    def after_step(self, stepper, info):
+        self._record(stepper, info.dt)
+        S_out = stepper.model.outlet_saturation()
+        S_out = S_out if S_out.size else np.zeros(1)
+        arrived = S_out.max() > 0.5 if self.fluid == "gas" else S_out.min() < 0.5
+        broke = self.reached is None and arrived
+        if broke:
+            self.reached = stepper.t
+        self.info = self.balance()
+        return bool(broke and self.stop_at_breakthrough)
+
+    def balance(self):
+        """{t, gas, injected, out, error}: the gas volume's budget at the last step; error is
+        (gas - gas_0 + out - injected)/injected."""
+        change = self.gas[-1] - self.gas[0]
+        inj = self.injected[-1]
+        return {"t": self.t[-1], "gas": self.gas[-1], "gas_start": self.gas[0], "injected": inj,
+                "out": self.out[-1], "breakthrough_time": self.reached,
+                "error": (change + self.out[-1] - inj) / inj if inj else float("nan")}
+
+
+class CavitiesFormed(Tracker):
+    """Stop the run when cavities have formed: at the first accepted step where every
+    region with phi_g above its mean (by half the ``uniform_spread`` of
+    :func:`cavities.analysis.diagnostics.diagnose`, 0.01) is solid-free (state "cavities").
+    This is the moment Fig 3.4 measures Delta_g, the width of those regions at that level:
+    after the separation, before coarsening.  ``info`` keeps the diagnosis of that state."""
+
+    status = "formed"
+
+    def __init__(self, domain, params):
+        self.domain, self.params = domain, params
+        self.reached, self.info = None, None
+
+    def checkpoint_state(self):
+        return {"record": json.dumps({"reached": self.reached, "info": jsonable(self.info)})}
+
+    def restore_checkpoint(self, state):
+        record = json.loads(str(state["record"]))
+        self.reached, self.info = record["reached"], record["info"]
+
+    def after_step(self, stepper, info):
+        from .analysis.diagnostics import diagnose
+        fields = stepper.model.fields()
+        level = self.domain.integrate(fields["phi_g"]) / self.domain.integrate(1.0 + 0 * fields["phi_g"]) + 0.01
+        dg = diagnose(self.domain.x, fields, self.params, length=self.domain.length,
+                      periodic=self.domain.periodic, energies=False, level=level)
+        if dg.state != "cavities":
+            return False
+        self.reached = stepper.t
+        self.info = {"count": len(dg.regions), "sizes": dg.sizes, "packing_phi_s": dg.packing_phi_s,
+                     "starts": [r.start for r in dg.regions], "level": level}
+        return True
+
+
+class SeparatedSteadyState(SteadyState):
+    """Steady state, counted only once phi_g has separated (range above 0.02, the
+    diagnostics' uniform spread): in the linear stage the tiny noise changes slowly
+    too, and a plain rate test would stop the run there."""
+
+    def after_step(self, stepper, info):
+        done = super().after_step(stepper, info)
+        if np.ptp(np.asarray(stepper.model.variables["phi_g"].value)) < 0.02:
+            self.count, self.reached = 0, None
+            return False
+        return done
