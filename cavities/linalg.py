@@ -5,8 +5,24 @@ interface (``_solve_``, the one place where FiPy's private code is overridden) a
 :mod:`cavities.solvers` names them (``--solver``)."""
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import scipy.sparse as sp
+
+
+@contextlib.contextmanager
+def seeded_numpy_random(seed=0):
+    """numpy's global random generator seeded for the block, then restored: pyamg estimates the
+    spectral radius that sets its prolongation smoother from a random start
+    (``np.random.rand``), so unseeded hierarchies, and the runs that use them, differ in the
+    last bits from one run to the next."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
 
 
 def symmetric_order_lu(L):
@@ -124,7 +140,8 @@ class SchurAMG:
             return old[2], old[3]
         kw = dict(symmetry="symmetric", max_coarse=500, presmoother=("gauss_seidel", {"sweep": "forward"}),
                   postsmoother=("gauss_seidel", {"sweep": "backward"}))
-        h1 = pyamg.smoothed_aggregation_solver(E1, **kw)
-        h2 = pyamg.smoothed_aggregation_solver(E2, **kw)
+        with seeded_numpy_random():
+            h1 = pyamg.smoothed_aggregation_solver(E1, **kw)
+            h2 = pyamg.smoothed_aggregation_solver(E2, **kw)
         self._amg = (d1, d2, h1, h2)
         return h1, h2
