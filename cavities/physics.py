@@ -7,7 +7,7 @@ for the Newton linearisation of the models (checked against finite differences
 in ``tests/test_physics.py``).
 
 Notation: ``phi_g`` gas fraction, ``phi`` porosity, ``phi_l = phi - phi_g``,
-``phi_s = 1 - phi``; ``d`` damage; ``p`` a :class:`~cavities.parameters.Parameters`.
+``phi_s = 1 - phi``; ``d`` damage; ``params`` a :class:`~cavities.parameters.Parameters`.
 Equation numbers refer to the thesis.
 """
 from __future__ import annotations
@@ -68,37 +68,37 @@ def ddegradation(d, Theta):
     return -2.0 * (1.0 - Theta) * (1.0 - d)
 
 
-def effective_stress(phi, d, p):
+def effective_stress(phi, d, params):
     """sigma'_xx (2.41): sigma'_0 in compression, g(d) sigma'_0 in tension."""
-    J = jacobian(phi, p.phi0)
-    s0 = sigma0(J, p.D, p.varsigma)
-    return np.where(J > 1.0, degradation(d, p.Theta) * s0, s0)
+    J = jacobian(phi, params.phi0)
+    s0 = sigma0(J, params.D, params.varsigma)
+    return np.where(J > 1.0, degradation(d, params.Theta) * s0, s0)
 
 
-def effective_stress_derivatives(phi, d, p):
+def effective_stress_derivatives(phi, d, params):
     """(d sigma'_xx/d phi, d sigma'_xx/d d) of (2.41)."""
-    J = jacobian(phi, p.phi0)
+    J = jacobian(phi, params.phi0)
     tension = J > 1.0
-    ds_dphi = dsigma0_dJ(J, p.D, p.varsigma) * djacobian_dphi(phi, p.phi0)
-    ds_dphi = np.where(tension, degradation(d, p.Theta) * ds_dphi, ds_dphi)
-    ds_dd = np.where(tension, ddegradation(d, p.Theta) * sigma0(J, p.D, p.varsigma), 0.0)
+    ds_dphi = dsigma0_dJ(J, params.D, params.varsigma) * djacobian_dphi(phi, params.phi0)
+    ds_dphi = np.where(tension, degradation(d, params.Theta) * ds_dphi, ds_dphi)
+    ds_dd = np.where(tension, ddegradation(d, params.Theta) * sigma0(J, params.D, params.varsigma), 0.0)
     return ds_dphi, ds_dd
 
 
-def tensile_energy_of_porosity(phi, p):
+def tensile_energy_of_porosity(phi, params):
     """(W^+, dW^+/d phi) as functions of porosity, for the damage equation (2.38)."""
-    J = jacobian(phi, p.phi0)
-    W = tensile_energy(J, p.D, p.varsigma)
-    dW = np.where(J > 1.0, sigma0(J, p.D, p.varsigma) * djacobian_dphi(phi, p.phi0), 0.0)
+    J = jacobian(phi, params.phi0)
+    W = tensile_energy(J, params.D, params.varsigma)
+    dW = np.where(J > 1.0, sigma0(J, params.D, params.varsigma) * djacobian_dphi(phi, params.phi0), 0.0)
     return W, dW
 
 
-def damage_local(phi, p):
+def damage_local(phi, params):
     """Damage of (2.38) without its gradient term (L_d -> 0):
     d = 4(1-Theta)W^+ / (kappa_c + 4(1-Theta)W^+)."""
-    W, _ = tensile_energy_of_porosity(phi, p)
-    a = 4.0 * (1.0 - p.Theta) * W
-    return a / (p.kappa_c + a)
+    W, _ = tensile_energy_of_porosity(phi, params)
+    a = 4.0 * (1.0 - params.Theta) * W
+    return a / (params.kappa_c + a)
 
 
 # ---------------------------------------------------------------------------
@@ -111,40 +111,40 @@ def _xlogx(x):
     return np.where(x > 0, x * np.log(np.where(x > 0, x, 1.0)), 0.0)
 
 
-def mixing_energy(phi_g, phi, p):
+def mixing_energy(phi_g, phi, params):
     """psi_mix / (E_mix J) of (2.20): the mixing energy per unit current volume."""
     phi_l = phi - phi_g
     phi_s = 1.0 - phi
-    return (_xlogx(phi_g) + _xlogx(phi_l) + p.chi_gs * phi_g * phi_s
-            + p.chi_gl * phi_g * phi_l + p.chi_gsl * phi_g * phi_s * phi_l)
+    return (_xlogx(phi_g) + _xlogx(phi_l) + params.chi_gs * phi_g * phi_s
+            + params.chi_gl * phi_g * phi_l + params.chi_gsl * phi_g * phi_s * phi_l)
 
 
-def interaction_potentials(phi_g, phi, p):
+def interaction_potentials(phi_g, phi, params):
     """(Pi_g, Pi_l) of (2.40); (2.40b) printed with chi_gst, read as chi_gsl.
 
     These are the derivatives of J*psi_mix with respect to the *nominal* gas and
     liquid fractions (A.15)-(A.17), up to additive constants."""
     phi_l = phi - phi_g
     phi_s = 1.0 - phi
-    Pi_g = (np.log(phi_g) + phi_s + (1.0 - phi_g) * (p.chi_gl * phi_l + p.chi_gs * phi_s)
-            + p.chi_gsl * phi_s * phi_l * (1.0 - 2.0 * phi_g))
-    Pi_l = (np.log(phi_l) + phi_s + phi_g * (p.chi_gl * (1.0 - phi_l) - p.chi_gs * phi_s)
-            + p.chi_gsl * phi_g * phi_s * (1.0 - 2.0 * phi_l))
+    Pi_g = (np.log(phi_g) + phi_s + (1.0 - phi_g) * (params.chi_gl * phi_l + params.chi_gs * phi_s)
+            + params.chi_gsl * phi_s * phi_l * (1.0 - 2.0 * phi_g))
+    Pi_l = (np.log(phi_l) + phi_s + phi_g * (params.chi_gl * (1.0 - phi_l) - params.chi_gs * phi_s)
+            + params.chi_gsl * phi_g * phi_s * (1.0 - 2.0 * phi_l))
     return Pi_g, Pi_l
 
 
-def interaction_potential_derivatives(phi_g, phi, p):
+def interaction_potential_derivatives(phi_g, phi, params):
     """Partial derivatives of (2.40) with respect to (phi_g, phi):
     ``((dPi_g/dphi_g, dPi_g/dphi), (dPi_l/dphi_g, dPi_l/dphi))``."""
     phi_l = phi - phi_g
     phi_s = 1.0 - phi
-    gg = (1.0 / phi_g - (p.chi_gl * phi_l + p.chi_gs * phi_s) - (1.0 - phi_g) * p.chi_gl
-          - p.chi_gsl * phi_s * (1.0 - 2.0 * phi_g + 2.0 * phi_l))
-    gf = -1.0 + (1.0 - phi_g) * (p.chi_gl - p.chi_gs) + p.chi_gsl * (1.0 - 2.0 * phi_g) * (phi_s - phi_l)
-    lg = (-1.0 / phi_l + p.chi_gl * (1.0 - phi_l) - p.chi_gs * phi_s + phi_g * p.chi_gl
-          + p.chi_gsl * phi_s * (1.0 - 2.0 * phi_l + 2.0 * phi_g))
-    lf = (1.0 / phi_l - 1.0 + phi_g * (p.chi_gs - p.chi_gl)
-          - p.chi_gsl * phi_g * (1.0 - 2.0 * phi_l + 2.0 * phi_s))
+    gg = (1.0 / phi_g - (params.chi_gl * phi_l + params.chi_gs * phi_s) - (1.0 - phi_g) * params.chi_gl
+          - params.chi_gsl * phi_s * (1.0 - 2.0 * phi_g + 2.0 * phi_l))
+    gf = -1.0 + (1.0 - phi_g) * (params.chi_gl - params.chi_gs) + params.chi_gsl * (1.0 - 2.0 * phi_g) * (phi_s - phi_l)
+    lg = (-1.0 / phi_l + params.chi_gl * (1.0 - phi_l) - params.chi_gs * phi_s + phi_g * params.chi_gl
+          + params.chi_gsl * phi_s * (1.0 - 2.0 * phi_l + 2.0 * phi_g))
+    lf = (1.0 / phi_l - 1.0 + phi_g * (params.chi_gs - params.chi_gl)
+          - params.chi_gsl * phi_g * (1.0 - 2.0 * phi_l + 2.0 * phi_s))
     return (gg, gf), (lg, lf)
 
 
@@ -153,11 +153,11 @@ def interaction_potential_derivatives(phi_g, phi, p):
 # ---------------------------------------------------------------------------
 
 
-def gas_liquid_potential(phi_g, p):
+def gas_liquid_potential(phi_g, params):
     """Homogeneous part of mu_g in (2.47), log phi_g + chi_gl (1-phi_g)^2, and its
     derivative: Pi_g of (2.40a) with no solid (phi = 1)."""
-    Pi_g, _ = interaction_potentials(phi_g, 1.0, p)
-    (gg, _), _ = interaction_potential_derivatives(phi_g, 1.0, p)
+    Pi_g, _ = interaction_potentials(phi_g, 1.0, params)
+    (gg, _), _ = interaction_potential_derivatives(phi_g, 1.0, params)
     return Pi_g, gg
 
 
@@ -231,9 +231,9 @@ def symmetric_binodal_low(chi):
     return 0.5 * (lo + hi)
 
 
-def gas_liquid_binodal(p):
+def gas_liquid_binodal(params):
     """Coexisting gas fractions of the gas-liquid mixing energy (2.20) with phi = 1."""
-    return symmetric_binodal(p.chi_gl)
+    return symmetric_binodal(params.chi_gl)
 
 
 def rigid_binodal(chi_prime):
@@ -246,17 +246,17 @@ def rigid_binodal(chi_prime):
 # ---------------------------------------------------------------------------
 
 
-def korteweg_xx(phi_g, dphi_g, d2phi_g, phi_l, dphi_l, d2phi_l, p):
+def korteweg_xx(phi_g, dphi_g, d2phi_g, phi_l, dphi_l, d2phi_l, params):
     """K_xx of (2.45) from the fractions and their first and second x-derivatives."""
-    return (p.Gamma1 * (phi_g * d2phi_g - 0.5 * dphi_g**2)
-            + p.Gamma2 * (phi_l * d2phi_l - 0.5 * dphi_l**2)
-            + 0.5 * p.Gamma3 * (phi_g * d2phi_l + phi_l * d2phi_g - dphi_l * dphi_g))
+    return (params.Gamma1 * (phi_g * d2phi_g - 0.5 * dphi_g**2)
+            + params.Gamma2 * (phi_l * d2phi_l - 0.5 * dphi_l**2)
+            + 0.5 * params.Gamma3 * (phi_g * d2phi_l + phi_l * d2phi_g - dphi_l * dphi_g))
 
 
-def capillary_potential_gradients(d2phi_g, d2phi_l, p):
+def capillary_potential_gradients(d2phi_g, d2phi_l, params):
     """The gradient parts of Psi_g and Psi_l in (2.39)."""
-    return (-p.Gamma1 * d2phi_g - 0.5 * p.Gamma3 * d2phi_l,
-            -p.Gamma2 * d2phi_l - 0.5 * p.Gamma3 * d2phi_g)
+    return (-params.Gamma1 * d2phi_g - 0.5 * params.Gamma3 * d2phi_l,
+            -params.Gamma2 * d2phi_l - 0.5 * params.Gamma3 * d2phi_g)
 
 
 #: how each fraction is made of the model's unknowns (phi_g, phi): phi_l = phi - phi_g
@@ -264,7 +264,7 @@ _UNKNOWNS = {"1": {"1": 1.0}, "phi_g": {"phi_g": 1.0}, "phi": {"phi": 1.0},
              "phi_l": {"phi": 1.0, "phi_g": -1.0}}
 
 
-def gradient_forms(p):
+def gradient_forms(params):
     """The gradient parts of mu_g = Psi_g + K_xx and mu_l = Psi_l + K_xx ((2.39), (2.45))
     as bilinear forms in the unknowns (phi_g, phi):
 
@@ -275,7 +275,7 @@ def gradient_forms(p):
     the linear stability analysis linearises them (the models use the equivalent
     gradient-flow form, :func:`interface_matrix`); the continuum values agree with :func:`capillary_potential_gradients` +
     :func:`korteweg_xx` (tested)."""
-    G1, G2, G3 = p.Gamma1, p.Gamma2, p.Gamma3
+    G1, G2, G3 = params.Gamma1, params.Gamma2, params.Gamma3
     # K_xx (2.45) as ("lap"|"grad", coefficient, f, g) in the fractions
     korteweg = [("lap", G1, "phi_g", "phi_g"), ("grad", -0.5 * G1, "phi_g", "phi_g"),
                 ("lap", G2, "phi_l", "phi_l"), ("grad", -0.5 * G2, "phi_l", "phi_l"),
@@ -308,17 +308,17 @@ def evaluate_gradient_form(form, values, first, second):
             + sum(c * first[f] * first[g] for (f, g), c in B.items()))
 
 
-def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, p):
+def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, params):
     """The pieces of the free energy (2.17) per unit *current* volume, dimensionless by E_mix:
     mixing (2.20), elastic g(d) W^+ + W^- over J (2.22a), damage kappa_c (d^2/4 + L_d |d_X|^2)/J
     (2.23) with d_X = J d_x, and interfacial (2.25).  ``dphi_g, dphi, dd`` are x-derivatives."""
-    J = jacobian(phi, p.phi0)
-    W = strain_energy(J, p.D, p.varsigma)
-    elastic = np.where(J > 1.0, degradation(d, p.Theta) * W, W) / J
-    damage = p.kappa_c * (0.25 * d**2 + p.L_d * (J * dd) ** 2) / J
+    J = jacobian(phi, params.phi0)
+    W = strain_energy(J, params.D, params.varsigma)
+    elastic = np.where(J > 1.0, degradation(d, params.Theta) * W, W) / J
+    damage = params.kappa_c * (0.25 * d**2 + params.L_d * (J * dd) ** 2) / J
     dphi_l = dphi - dphi_g
-    interface = 0.5 * (p.Gamma1 * dphi_g**2 + p.Gamma2 * dphi_l**2 + p.Gamma3 * dphi_g * dphi_l)
-    return {"mixing": mixing_energy(phi_g, phi, p), "elastic": elastic, "damage": damage,
+    interface = 0.5 * (params.Gamma1 * dphi_g**2 + params.Gamma2 * dphi_l**2 + params.Gamma3 * dphi_g * dphi_l)
+    return {"mixing": mixing_energy(phi_g, phi, params), "elastic": elastic, "damage": damage,
             "interface": interface}
 
 
@@ -336,68 +336,73 @@ def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, p):
 # (docs/numerics.md).  The Korteweg stress (2.45) is what the gradient part of mu_p becomes.
 
 
-def mechanical_energy(phi, d, p):
+def mechanical_energy(phi, d, params):
     """The elastic energy (g(d) W^+ + W^-)/J (2.22a) plus the local damage energy
     kappa_c d^2 / (4 J) (2.23), per unit current volume."""
-    J = jacobian(phi, p.phi0)
-    g = np.where(J > 1.0, degradation(d, p.Theta), 1.0)
-    return (g * strain_energy(J, p.D, p.varsigma) + 0.25 * p.kappa_c * d**2) / J
+    J = jacobian(phi, params.phi0)
+    g = np.where(J > 1.0, degradation(d, params.Theta), 1.0)
+    return (g * strain_energy(J, params.D, params.varsigma) + 0.25 * params.kappa_c * d**2) / J
 
 
-def mechanical_energy_derivatives(phi, d, p):
-    """``{"b", "bb", "bd"}``: d/dphi, d^2/dphi^2 and d^2/dphi dd of :func:`mechanical_energy`.
+def mechanical_energy_derivatives(phi, d, params):
+    """``{"phi", ("phi", "phi"), ("phi", "d")}``: d/dphi, d^2/dphi^2 and d^2/dphi dd of
+    :func:`mechanical_energy` (derivatives keyed by the fields they are taken in).
     With s = 1 - phi, J = (1 - phi0)/s: d(W/J)/dphi = (J sigma'_0 - W)/(1 - phi0) and
     d^2(W/J)/dphi^2 = J^3 dsigma'_0/dJ / (1 - phi0)^2 (the d-derivative, the damage equation
     (2.38) without its gradient term, is left to :class:`~cavities.models.DamageEquation`)."""
-    s0 = 1.0 - p.phi0
-    J = jacobian(phi, p.phi0)
-    W, sig = strain_energy(J, p.D, p.varsigma), sigma0(J, p.D, p.varsigma)
+    s0 = 1.0 - params.phi0
+    J = jacobian(phi, params.phi0)
+    W, sig = strain_energy(J, params.D, params.varsigma), sigma0(J, params.D, params.varsigma)
     tension = J > 1.0
-    g = np.where(tension, degradation(d, p.Theta), 1.0)
-    dg = np.where(tension, ddegradation(d, p.Theta), 0.0)
-    return {"b": (g * (J * sig - W) - 0.25 * p.kappa_c * d**2) / s0,
-            "bb": g * J**3 * dsigma0_dJ(J, p.D, p.varsigma) / s0**2,
-            "bd": (dg * (J * sig - W) - 0.5 * p.kappa_c * d) / s0}
+    g = np.where(tension, degradation(d, params.Theta), 1.0)
+    dg = np.where(tension, ddegradation(d, params.Theta), 0.0)
+    return {"phi": (g * (J * sig - W) - 0.25 * params.kappa_c * d**2) / s0,
+            ("phi", "phi"): g * J**3 * dsigma0_dJ(J, params.D, params.varsigma) / s0**2,
+            ("phi", "d"): (dg * (J * sig - W) - 0.5 * params.kappa_c * d) / s0}
 
 
-def mixing_energy_derivatives(phi_g, phi, p):
-    """``{"a", "b", "aa", "ab", "bb"}``: first and second partial derivatives of
-    :func:`mixing_energy` in (phi_g, phi).  "a" is Pi_g - Pi_l of (2.40), and
+def mixing_energy_derivatives(phi_g, phi, params):
+    """First and second partial derivatives of :func:`mixing_energy` in (phi_g, phi), keyed by the
+    fields they are taken in: ``"phi_g"``, ``"phi"``, ``("phi_g", "phi_g")``, ``("phi_g", "phi")``,
+    ``("phi", "phi")``.  The phi_g-derivative is Pi_g - Pi_l of (2.40), and
     Pi_g = psi + (1 - phi_g) psi_a + (1 - phi) psi_b, Pi_l = psi - phi_g psi_a + (1 - phi) psi_b
-    (tested)."""
+    (psi_a, psi_b its first derivatives; tested)."""
     a, b = np.asarray(phi_g, dtype=float), np.asarray(phi, dtype=float)
     l, s = b - a, 1.0 - b
-    cgs, cgl, c3 = p.chi_gs, p.chi_gl, p.chi_gsl
+    cgs, cgl, c3 = params.chi_gs, params.chi_gl, params.chi_gsl
     with np.errstate(divide="ignore"):  # no gas (phi_g = 0): only the phi-derivatives are finite
-        return {"a": np.log(a) - np.log(l) + cgs * s + cgl * (l - a) + c3 * s * (l - a),
-                "b": np.log(l) + 1.0 + (cgl - cgs) * a + c3 * a * (s - l),
-                "aa": 1.0 / a + 1.0 / l - 2.0 * cgl - 2.0 * c3 * s,
-                "ab": -1.0 / l - cgs + cgl + c3 * (s - l + a),
-                "bb": 1.0 / l - 2.0 * c3 * a}
+        return {"phi_g": np.log(a) - np.log(l) + cgs * s + cgl * (l - a) + c3 * s * (l - a),
+                "phi": np.log(l) + 1.0 + (cgl - cgs) * a + c3 * a * (s - l),
+                ("phi_g", "phi_g"): 1.0 / a + 1.0 / l - 2.0 * cgl - 2.0 * c3 * s,
+                ("phi_g", "phi"): -1.0 / l - cgs + cgl + c3 * (s - l + a),
+                ("phi", "phi"): 1.0 / l - 2.0 * c3 * a}
 
 
-def bulk_energy(phi_g, phi, d, p):
+def bulk_energy(phi_g, phi, d, params):
     """e(phi_g, phi, d): the local part of (2.17) per unit current volume, mixing (2.20) +
     :func:`mechanical_energy`."""
-    return mixing_energy(phi_g, phi, p) + mechanical_energy(phi, d, p)
+    return mixing_energy(phi_g, phi, params) + mechanical_energy(phi, d, params)
 
 
-def bulk_energy_derivatives(phi_g, phi, d, p):
-    """First and second partial derivatives of :func:`bulk_energy` in (phi_g, phi, d):
-    ``{"a", "b", "aa", "ab", "bb", "bd"}`` (de/dphi_g does not depend on d)."""
-    out = mixing_energy_derivatives(phi_g, phi, p)
-    mech = mechanical_energy_derivatives(phi, d, p)
-    out["b"], out["bb"], out["bd"] = out["b"] + mech["b"], out["bb"] + mech["bb"], mech["bd"]
+def bulk_energy_derivatives(phi_g, phi, d, params):
+    """First and second partial derivatives of :func:`bulk_energy` in (phi_g, phi, d), keyed as in
+    :func:`mixing_energy_derivatives`, plus ``("phi", "d")`` (de/dphi_g does not depend on d)."""
+    out = mixing_energy_derivatives(phi_g, phi, params)
+    mech = mechanical_energy_derivatives(phi, d, params)
+    out["phi"] = out["phi"] + mech["phi"]
+    out["phi", "phi"] = out["phi", "phi"] + mech["phi", "phi"]
+    out["phi", "d"] = mech["phi", "d"]
     return out
 
 
-def interface_matrix(p):
+def interface_matrix(params):
     """K of the interfacial energy (2.25), (1/2) grad u . K grad u in u = (phi_g, phi):
     ``{("phi_g", "phi_g"): Gamma1 + Gamma2 - Gamma3, ("phi_g", "phi"): Gamma3/2 - Gamma2,
     ("phi", "phi"): Gamma2}``.  The gradient parts of mu_x and mu_p are
     -K_gg lap phi_g - K_gp lap phi and -K_gp lap phi_g - K_pp lap phi."""
-    return {("phi_g", "phi_g"): p.Gamma1 + p.Gamma2 - p.Gamma3, ("phi_g", "phi"): 0.5 * p.Gamma3 - p.Gamma2,
-            ("phi", "phi"): p.Gamma2}
+    return {("phi_g", "phi_g"): params.Gamma1 + params.Gamma2 - params.Gamma3,
+            ("phi_g", "phi"): 0.5 * params.Gamma3 - params.Gamma2,
+            ("phi", "phi"): params.Gamma2}
 
 
 def three_phase_mobility(phi_g, phi, Mr):

@@ -22,6 +22,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .contract import SteppedModel
 from .errors import (ChangeTooLarge, InadmissibleState, NoConvergence, RunFailed, StepRejected, StepTooSmall,
                      TimeErrorTooLarge)
 from .parameters import POSITIVE, Range, check
@@ -124,7 +125,10 @@ class Stats:
 
 
 class Stepper:
-    def __init__(self, model, options: StepperOptions = StepperOptions(), solver=None):
+    """Advances a model (anything that satisfies :class:`~cavities.contract.SteppedModel`) by
+    accepted steps; see the module docstring."""
+
+    def __init__(self, model: SteppedModel, options: StepperOptions = StepperOptions(), solver=None):
         self.model, self.options = model, options
         self.solver = solver or default_solver(dim=getattr(getattr(model, "mesh", None), "dim", 1))
         self.stats = Stats()
@@ -203,8 +207,6 @@ class Stepper:
     def _set_time_discretisation(self, dt):
         """Tell the model the transient weight and history of this attempt."""
         m = self.model
-        if not hasattr(m, "set_history"):
-            return
         if self.order == 1:
             m.set_history(1.0)
             return
@@ -354,8 +356,7 @@ class Stepper:
                 raise
             self._previous2, self._previous = self._previous, (saved, dt)
             if o.restart_on_switch:
-                crossed = getattr(m, "crossed_switch", None)
-                self._nonsmooth = bool(crossed is not None and crossed(saved))
+                self._nonsmooth = bool(m.crossed_switch(saved))
             self.stats.first_order_steps += self.order == 1
             self.t = info.t
             self.stats.steps += 1

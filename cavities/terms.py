@@ -91,10 +91,10 @@ class NewtonFlux:
     faces keep the mobility of the last iterate (a Picard step on those faces only).
     """
 
-    def __init__(self, fields, potentials, mobility, scale=1.0, newton=True, advection=None,
+    def __init__(self, fields, potentials, mobility, factor=1.0, newton=True, advection=None,
                  interior_only=False):
         self.fields, self.potentials, self.mobility = dict(fields), list(potentials), mobility
-        self.scale, self.newton = scale, newton
+        self.factor, self.newton = factor, newton
         mesh = next(iter(self.fields.values())).mesh
         self.newton_faces = np.asarray(mesh.interiorFaces, float) if interior_only else 1.0
         self.advected, adv = (None, None) if advection is None else advection
@@ -121,10 +121,10 @@ class NewtonFlux:
         grads = [np.asarray(mu.faceGrad) for mu in self.potentials] if self.newton else None
         u = {name: 0.0 for name in self.fields}
         for (M, dM), Mvar, k in zip(pairs, self.M, range(len(pairs))):
-            Mvar.setValue(self.scale * M)
+            Mvar.setValue(self.factor * M)
             if self.newton:
                 for name, d in dM.items():
-                    u[name] = u[name] + self.scale * d * grads[k] * self.newton_faces
+                    u[name] = u[name] + self.factor * d * grads[k] * self.newton_faces
         if not self.newton:
             return
         flux = 0.0
@@ -138,11 +138,11 @@ class NewtonMobilityFlux(NewtonFlux):
     """``div(M(phi) grad mu - a phi)``: one field, one potential (see :class:`NewtonFlux`);
     ``mobility(phi_face) -> (M, dM/dphi)``."""
 
-    def __init__(self, phi, mu, mobility, scale=1.0, newton=True, advection=None):
+    def __init__(self, phi, mu, mobility, factor=1.0, newton=True, advection=None):
         def pairs(faces):
             M, dM = mobility(faces["phi"])
             return [(M, {"phi": dM})]
-        super().__init__({"phi": phi}, [mu], pairs, scale=scale, newton=newton,
+        super().__init__({"phi": phi}, [mu], pairs, factor=factor, newton=newton,
                          advection=None if advection is None else ("phi", advection))
 
 

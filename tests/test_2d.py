@@ -155,6 +155,10 @@ def test_schur_amg_gives_the_lu_run_and_leaves_other_systems_to_lu():
     assert np.abs(gas - gas[0]).max() < 1e-13 * gas[0] and amg.meta["solver_rtol"] == 1e-8
     assert np.abs(lu["phi_g"][-1] - lu["phi_g"][0]).max() > 1e-3
     np.testing.assert_allclose(amg["phi_g"], lu["phi_g"], rtol=0, atol=1e-7)
+    # the same run again gives the same bits: pyamg's random start is seeded (it was not until
+    # 2026-12-23, and two identical runs differed in the last bits)
+    again = runner.run("gas-liquid", solver="schur-amg", **kw)
+    np.testing.assert_array_equal(again["phi_g"], amg["phi_g"])
     kw = dict(cells=(16, 16), t_end=0.005, times=(0.0, 0.005), progress=False, set_values={"Gamma_prime": 4e-3})
     a, b = (runner.run("injection", solver=name, **kw) for name in ("lu-symmetric", "schur-amg"))
     np.testing.assert_allclose(b["S_g"], a["S_g"], rtol=0, atol=1e-12)

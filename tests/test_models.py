@@ -22,6 +22,18 @@ def test_each_scene_holds_only_its_variables():
     assert set(_model("rigid-imbibition", 32)[0].variables) == {"S_g", "mu"}
 
 
+def test_every_scene_model_fulfils_the_written_contract():
+    """The stepper calls only cavities.contract.SteppedModel's methods, the trackers and the
+    runner RecordedModel's: every scene's model has them all (the stepper used to probe with
+    hasattr/getattr)."""
+    from cavities.contract import RecordedModel
+    for name in scenes.SCENES:
+        model = _model(name, (8, 8) if name == "injection" else 16)[0]
+        assert isinstance(model, RecordedModel), name
+        missing = [m for m in dir(RecordedModel) if not m.startswith("_") and not hasattr(model, m)]
+        assert not missing, (name, missing)
+
+
 def test_sweeps_converge_quadratically_in_the_spinodal():
     """Newton-linearised potentials, mobility and capillary terms: the update norm
     falls faster than linearly (ratio of successive updates itself shrinking)."""

@@ -116,8 +116,8 @@ def test_thesis_potentials_are_the_gradient_flow_potentials():
     K = physics.interface_matrix(p)
     e = physics.mixing_energy_derivatives(a, b, p)
     # d/dx of mu_x = e_a - K_gg a'' - K_gp b'' and of mu_p = e_b - K_gp a'' - K_pp b''
-    dmx = e["aa"] * a1 + e["ab"] * b1 - K["phi_g", "phi_g"] * a3 - K["phi_g", "phi"] * b3
-    dmp = e["ab"] * a1 + e["bb"] * b1 - K["phi_g", "phi"] * a3 - K["phi", "phi"] * b3
+    dmx = e["phi_g", "phi_g"] * a1 + e["phi_g", "phi"] * b1 - K["phi_g", "phi_g"] * a3 - K["phi_g", "phi"] * b3
+    dmp = e["phi_g", "phi"] * a1 + e["phi", "phi"] * b1 - K["phi_g", "phi"] * a3 - K["phi", "phi"] * b3
     # d/dx of the thesis's mu_g, mu_l: Pi by its derivatives, K_xx (2.45) and Psi's Laplacians by hand
     (gg, gf), (lg, lf) = physics.interaction_potential_derivatives(a, b, p)
     G1, G2, G3 = p.Gamma1, p.Gamma2, p.Gamma3
@@ -147,12 +147,12 @@ def test_energy_derivatives_and_mobility_match_finite_differences():
     D = lambda *u: physics.bulk_energy_derivatives(*u, p)
     E = lambda *u: physics.bulk_energy(*u, p)
     ref = D(a, b, d)
-    checks = {"a": cd(E, 0), "b": cd(E, 1), "aa": cd(lambda *u: D(*u)["a"], 0),
-              "ab": cd(lambda *u: D(*u)["a"], 1), "bb": cd(lambda *u: D(*u)["b"], 1),
-              "bd": cd(lambda *u: D(*u)["b"], 2)}
+    checks = {"phi_g": cd(E, 0), "phi": cd(E, 1), ("phi_g", "phi_g"): cd(lambda *u: D(*u)["phi_g"], 0),
+              ("phi_g", "phi"): cd(lambda *u: D(*u)["phi_g"], 1), ("phi", "phi"): cd(lambda *u: D(*u)["phi"], 1),
+              ("phi", "d"): cd(lambda *u: D(*u)["phi"], 2)}
     for k, v in checks.items():
-        np.testing.assert_allclose(v, ref[k], rtol=1e-6, atol=1e-6, err_msg=k)
-    assert np.allclose(cd(lambda *u: D(*u)["a"], 2), 0.0)
+        np.testing.assert_allclose(v, ref[k], rtol=1e-6, atol=1e-6, err_msg=str(k))
+    assert np.allclose(cd(lambda *u: D(*u)["phi_g"], 2), 0.0)
     M = physics.three_phase_mobility(a, b, 50.0)
     for k, (m, ma, mb) in M.items():
         f = lambda a_, b_, d_: physics.three_phase_mobility(a_, b_, 50.0)[k][0]
@@ -166,5 +166,5 @@ def test_energy_derivatives_and_mobility_match_finite_differences():
     # Pi_g, Pi_l of (2.40) are the nominal derivatives psi + (1-a) psi_a + (1-b) psi_b, psi - a psi_a + (1-b) psi_b
     m, dm = physics.mixing_energy(a, b, p), physics.mixing_energy_derivatives(a, b, p)
     Pg, Pl = physics.interaction_potentials(a, b, p)
-    np.testing.assert_allclose(m + (1 - a) * dm["a"] + (1 - b) * dm["b"], Pg, atol=1e-12)
-    np.testing.assert_allclose(m - a * dm["a"] + (1 - b) * dm["b"], Pl, atol=1e-12)
+    np.testing.assert_allclose(m + (1 - a) * dm["phi_g"] + (1 - b) * dm["phi"], Pg, atol=1e-12)
+    np.testing.assert_allclose(m - a * dm["phi_g"] + (1 - b) * dm["phi"], Pl, atol=1e-12)

@@ -224,7 +224,14 @@ def test_repeated_set_flags_accumulate():
     assert cli._set_pairs(args.set) == {"D": 0.3, "chi_gs": 2, "Mr": 3}
 
 
-class _PinnedAtTheEdge:
+class _Stub:
+    """The parts of :class:`cavities.contract.SteppedModel` the one-cell test models share."""
+
+    def set_history(self, weight, c=0.0, older=None, dt=None, dt_old=None): pass
+    def crossed_switch(self, before): return False
+
+
+class _PinnedAtTheEdge(_Stub):
     """A one-cell 'model' whose every sweep tries to push its fraction to 1: each update is
     damped back inside (0, 1), so no sweep may count as converged, however small it gets."""
 
@@ -259,7 +266,7 @@ def test_a_step_whose_updates_are_all_damped_fails_saying_so():
     assert st.stats.reasons == {"no convergence in max_sweeps sweeps": 2}  # the category is unchanged
 
 
-class _Relaxing:
+class _Relaxing(_Stub):
     """A one-cell 'model' relaxing towards 1/2: every sweep converges at once."""
 
     def __init__(self):

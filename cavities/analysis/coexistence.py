@@ -46,7 +46,7 @@ def free_energy_and_gradient(phi_g, phi_s, p: Parameters):
     phi = 1.0 - phi_s
     d = physics.damage_local(phi, p)
     e = physics.bulk_energy_derivatives(phi_g, phi, d, p)
-    return physics.bulk_energy(phi_g, phi, d, p), e["a"], -e["b"]
+    return physics.bulk_energy(phi_g, phi, d, p), e["phi_g"], -e["phi"]
 
 
 def free_energy(phi_g, phi_s, p: Parameters):

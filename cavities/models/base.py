@@ -87,9 +87,9 @@ class Model:
     def coefficient(self, value=0.0):
         return CellCoefficient(mesh=self.mesh, value=value)
 
-    def mobility_flux(self, phi, mu, mobility, scale=1.0, advection=None):
+    def mobility_flux(self, phi, mu, mobility, factor=1.0, advection=None):
         """div(M(phi) grad mu - a phi), Newton-linearised (see NewtonMobilityFlux)."""
-        flux = NewtonMobilityFlux(phi, mu, mobility, scale=scale, advection=advection,
+        flux = NewtonMobilityFlux(phi, mu, mobility, factor=factor, advection=advection,
                                   newton=self.options.get("newton_mobility", True))
         self._fluxes.append(flux)
         self.flux[phi.name] = flux
@@ -100,8 +100,8 @@ class Model:
     potential_of: Dict[str, str] = {}
     #: the model's DamageEquation, or None
     damage = None
-    #: 1/L*^2 of the gradient terms on a piston-mapped mesh (1 otherwise)
-    scale = 1.0
+    #: the metric factor 1/L*^2 of the second derivatives on a piston-mapped mesh (1 otherwise)
+    metric = 1.0
 
     def update_coefficients(self):
         """Refresh every coefficient from the current iterate (before each sweep)."""
@@ -142,7 +142,7 @@ class Model:
         :meth:`energy` per cell volume."""
         local = self._local_potentials()
         fields = {v: self.variables[v] for v in self.potential_of}
-        lap = self.gradient_energy.laplacians(fields, self.scale)
+        lap = self.gradient_energy.laplacians(fields, self.metric)
         return {mu: local[mu][0] + lap[v] for v, mu in self.potential_of.items()}
 
     def _start(self):
@@ -215,7 +215,7 @@ class Model:
         fields = {name: np.asarray(v.value) for name, v in self.variables.items()
                   if name in self.potential_of or name == "d"}
         local = float(np.sum(self.gradient_energy.volumes * self.local_energy()))
-        return self.factors.L * (local + self.gradient_energy.energy(fields, self.scale))
+        return self.factors.L * (local + self.gradient_energy.energy(fields, self.metric))
 
     # -- the energy balance: dF/dt = -dissipation + boundary power (docs/numerics.md) --------
     def dissipation(self) -> float:
@@ -230,7 +230,7 @@ class Model:
             flow = sum(M * ge.differences(np.asarray(mu.value))
                        for (M, _), mu in zip(flux.mobility(faces), flux.potentials))
             conjugate = ge.differences(np.asarray(self.variables[self.potential_of[name]].value))
-            total += flux.scale * float(np.sum(ge.weights * conjugate * flow))
+            total += flux.factor * float(np.sum(ge.weights * conjugate * flow))
         return self.factors.L * total
 
     def boundary_power(self) -> float:
@@ -262,11 +262,11 @@ class GradientEnergy:
 
     ``K``: the symmetric interfacial matrix keyed by pairs of field names (each pair once);
     ``damage``: whether the damage-gradient energy is part of it (fields "phi" and "d");
-    s = 1/L*^2 on a piston-mapped mesh (1 otherwise)."""
+    s = 1/L*^2 on a piston-mapped mesh (1 otherwise), the ``metric``."""
 
     def __init__(self, mesh, params, K, damage=False):
         from ..faces import face_geometry
-        self.mesh, self.p, self.K, self.damage = mesh, params, dict(K), damage
+        self.mesh, self.params, self.K, self.damage = mesh, params, dict(K), damage
         self.g = face_geometry(mesh)
         self.alpha = np.asarray(mesh._faceToCellDistanceRatio)[self.g.interior]
         self.weights = self.g.areas * self.g.distances  # the face 'volumes' A_f d_f
@@ -280,22 +280,23 @@ class GradientEnergy:
         g = self.g
         return values[g.id1] + self.alpha * (values[g.id2] - values[g.id1])
 
-    def energy(self, values, scale=1.0):
+    def energy(self, values, metric=1.0):
         """E_grad of the fields ``values`` (numpy arrays by name)."""
         D = {name: self.differences(v) for name, v in values.items()}
         quad = sum((0.5 if i == j else 1.0) * c * D[i] * D[j] for (i, j), c in self.K.items())
         if self.damage:
-            p = self.p
-            quad = quad + p.kappa_c * p.L_d * physics.jacobian(self.face_values(values["phi"]), p.phi0) * D["d"] ** 2
-        return scale * float(np.sum(self.weights * quad))
+            params = self.params
+            J_f = physics.jacobian(self.face_values(values["phi"]), params.phi0)
+            quad = quad + params.kappa_c * params.L_d * J_f * D["d"] ** 2
+        return metric * float(np.sum(self.weights * quad))
 
-    def damage_porosity_source(self, phi, d, scale=1.0):
+    def damage_porosity_source(self, phi, d, metric=1.0):
         """dE_grad/dphi_i / V_i of the damage-gradient part (through J(phi_f)): a cell array,
         part of the porosity potential (tiny, kappa_c L_d; kept so that the potential is the
         exact derivative of the energy)."""
-        p, g = self.p, self.g
-        w = (scale * self.weights * p.kappa_c * p.L_d
-             * physics.djacobian_dphi(self.face_values(phi), p.phi0) * self.differences(d) ** 2)
+        params, g = self.params, self.g
+        w = (metric * self.weights * params.kappa_c * params.L_d
+             * physics.djacobian_dphi(self.face_values(phi), params.phi0) * self.differences(d) ** 2)
         n = self.mesh.numberOfCells
         out = (np.bincount(g.id1, w * (1.0 - self.alpha), minlength=n)
                + np.bincount(g.id2, w * self.alpha, minlength=n))
@@ -305,7 +306,7 @@ class GradientEnergy:
         """``{potential: -sum_j K_ij lap u_j}`` as DiffusionTerms, with ``potentials`` naming the
         potential of each field (``{field: potential}``).  Their coefficients are face variables
         holding -K s (a plain face field: a negated term's coefficient would be an operator
-        variable, which FiPy re-evaluates on every build); :meth:`set_scale` changes s."""
+        variable, which FiPy re-evaluates on every build); :meth:`set_metric` changes s."""
         self.coefficients = {}
         terms = {}
         for (i, j), c in self.K.items():
@@ -316,18 +317,18 @@ class GradientEnergy:
                 terms[mu] = term if mu not in terms else terms[mu] + term
         return terms
 
-    def set_scale(self, s):
+    def set_metric(self, s):
         for key, face in self.coefficients.items():
             face.setValue(-s * self.K[key])
 
-    def laplacians(self, variables, scale=1.0):
+    def laplacians(self, variables, metric=1.0):
         """``{field: -sum_j K_ij lap u_j}`` of the current values, from numpy (for the initial
         potentials)."""
         div = face_divergence(self.mesh)
         lap = {name: div(np.asarray(var.faceGrad)) for name, var in variables.items()}
         out = {name: 0.0 for name in variables}
         for (i, j), c in self.K.items():
-            out[i] = out[i] - scale * c * lap[j]
+            out[i] = out[i] - metric * c * lap[j]
             if i != j:
-                out[j] = out[j] - scale * c * lap[i]
+                out[j] = out[j] - metric * c * lap[i]
         return out

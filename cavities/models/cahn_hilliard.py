@@ -16,12 +16,12 @@ class CahnHilliardModel(Model):
 
     the gradient flow of sum V f(c) + (kappa/2) sum A d (Dc)^2 (mu its exact discrete
     derivative, :class:`GradientEnergy`), Newton-linearised in f' and in M.  ``energy(c) ->
-    (f, f', f'')`` and ``mobility(c) -> (M, M')`` act on numpy arrays (cells, faces); ``scale`` is
-    s.  The gas-liquid scene is one (:class:`GasLiquidModel`); ``benchmarks/pfhub_bm1.py`` another
+    (f, f', f'')`` and ``mobility(c) -> (M, M')`` act on numpy arrays (cells, faces); ``mobility_factor``
+    is s.  The gas-liquid scene is one (:class:`GasLiquidModel`); ``benchmarks/pfhub_bm1.py`` another
     (the PFHub benchmark 1a's polynomial energy)."""
 
     def __init__(self, domain, params, options, c0, energy, mobility, kappa, field="c", potential="mu",
-                 scale=1.0):
+                 mobility_factor=1.0):
         super().__init__(domain, params, options)
         self.evolved = (field,)  # fractions (kept in (0, 1)): a subclass says (GasLiquidModel)
         self.field, self.potential = field, potential
@@ -33,7 +33,7 @@ class CahnHilliardModel(Model):
         self._newton_coefficients({potential: (field,)})
         self.gradient_energy = GradientEnergy(self.mesh, params, {(field, field): self.kappa})
         laplacian = self.gradient_energy.laplacian_terms({field: c}, {field: mu})[mu]
-        evolution = self.transient(c) == self.mobility_flux(c, mu, mobility, scale=scale)
+        evolution = self.transient(c) == self.mobility_flux(c, mu, mobility, factor=mobility_factor)
         potential_eq = self._potential_equation(potential, laplacian)
         self.equation = couple(evolution, potential_eq, variables=(c, mu),
                                sparse=self.options.get("sparse_assembly", True))
@@ -71,10 +71,10 @@ class GasLiquidModel(CahnHilliardModel):
     def __init__(self, domain, params, options, phi_g0):
         def energy(f):
             e = physics.mixing_energy_derivatives(f, 1.0, params)
-            return physics.mixing_energy(f, 1.0, params), e["a"], e["aa"]
+            return physics.mixing_energy(f, 1.0, params), e["phi_g"], e["phi_g", "phi_g"]
 
         super().__init__(domain, params, options, phi_g0, energy, lambda f: (f * (1 - f), 1 - 2 * f),
-                         params.Gamma, field="phi_g", potential="mu_x", scale=params.Mr)
+                         params.Gamma, field="phi_g", potential="mu_x", mobility_factor=params.Mr)
         self.phi_g, self.mu_x = self.c, self.mu
 
     def totals(self):

@@ -26,7 +26,6 @@ class RigidModel(Model):
 
     def __init__(self, domain, params, options, S_init):
         super().__init__(domain, params, options)
-        p = params
         self.chi_prime = float(options["chi_prime"])
         self.Gamma_prime = float(options["Gamma_prime"])
         S = self.cell_variable("S_g", S_init)
@@ -34,12 +33,12 @@ class RigidModel(Model):
         self.S, self.mu = S, mu
         self.potential_of = {"S_g": "mu"}
         self._newton_coefficients({"mu": ("S_g",)})
-        speed = p.Q0 / p.phi0
+        speed = params.Q0 / params.phi0
         outflow = speed * domain.boundary_weights("right")
         evolution = (self.transient(S) + NewtonSourceTerm(coeff=self.coefficient(outflow), var=S)
                      == self.mobility_flux(S, mu, lambda f: (f * (1 - f), 1 - 2 * f),
                                            advection=domain.flow_velocity(speed)))
-        self.gradient_energy = GradientEnergy(self.mesh, p, {("S_g", "S_g"): (p.Mr + 1.0) * self.Gamma_prime})
+        self.gradient_energy = GradientEnergy(self.mesh, params, {("S_g", "S_g"): (params.Mr + 1.0) * self.Gamma_prime})
         laplacian = self.gradient_energy.laplacian_terms({"S_g": S}, {"S_g": mu})[mu]
         potential = self._potential_equation("mu", laplacian)
         self.equation = couple(evolution, potential, variables=(S, mu),
@@ -106,14 +105,13 @@ class DarcyTwoPhaseModel(Model):
 
     def __init__(self, domain, params, options, S_init, chi_prime, outlet=None, sources=None):
         super().__init__(domain, params, options)
-        p = params
-        Mr = p.Mr
+        Mr = params.Mr
         self.chi_prime = np.broadcast_to(np.asarray(chi_prime, float), (domain.ncells,)).copy()
         self.Gamma_prime = float(options["Gamma_prime"])
         S = self.cell_variable("S_g", S_init)
         mu = self.cell_variable("mu", 0.0, old=False)
         pressure = self.cell_variable("p", 0.0, old=False)
-        self.S, self.mu, self.p = S, mu, pressure
+        self.S, self.mu, self.pressure = S, mu, pressure
         self.outlet = np.zeros(self.mesh.numberOfFaces, bool) if outlet is None else np.asarray(outlet, bool)
         if self.outlet.any():
             pressure.constrain(0.0, where=self.outlet)
@@ -136,7 +134,7 @@ class DarcyTwoPhaseModel(Model):
         self.total_flux = NewtonFlux({"S_g": S}, [pressure, mu], total, newton=newton, interior_only=True)
         self._fluxes += [self.gas_flux, self.total_flux]
         self.flux = {"S_g": self.gas_flux}
-        self.gradient_energy = GradientEnergy(self.mesh, p, {("S_g", "S_g"): 2.0 * self.Gamma_prime})
+        self.gradient_energy = GradientEnergy(self.mesh, params, {("S_g", "S_g"): 2.0 * self.Gamma_prime})
         laplacian = self.gradient_energy.laplacian_terms({"S_g": S}, {"S_g": mu})[mu]
         gas_src, total_src = self.coefficient(self.gas_source), self.coefficient(self.total_source)
         evolution = self.transient(S) == self.gas_flux.term + gas_src
@@ -165,7 +163,7 @@ class DarcyTwoPhaseModel(Model):
         flux at p = 0 faces), with P the cell beside the face."""
         c = self.outlet_cells
         m = physics.darcy_mobilities(np.asarray(self.S.value)[c], self.params.Mr)
-        drop = self._outlet_conductance * np.asarray(self.p.value)[c]
+        drop = self._outlet_conductance * np.asarray(self.pressure.value)[c]
         return m["gas"][0] * drop, m["liquid"][0] * drop
 
     def outlet_saturation(self):
@@ -189,7 +187,7 @@ class DarcyTwoPhaseModel(Model):
         outlet's share is part of :meth:`boundary_power`)."""
         ge = self.gradient_energy
         m = physics.darcy_mobilities(ge.face_values(np.asarray(self.S.value)), self.params.Mr)
-        Dp = ge.differences(np.asarray(self.p.value))
+        Dp = ge.differences(np.asarray(self.pressure.value))
         Dg = Dp + ge.differences(np.asarray(self.mu.value))
         return float(np.sum(ge.weights * (m["gas"][0] * Dg**2 + m["liquid"][0] * Dp**2)))
 
@@ -199,7 +197,7 @@ class DarcyTwoPhaseModel(Model):
         sum over its faces of the gas flux times mu_P and the liquid flux times p_P (the
         discrete dF/dt = -dissipation + this, docs/model-2d.md)."""
         V = np.asarray(self.mesh.cellVolumes)
-        mu, p = np.asarray(self.mu.value), np.asarray(self.p.value)
+        mu, p = np.asarray(self.mu.value), np.asarray(self.pressure.value)
         power = float(np.sum(V * ((mu + p) * self.gas_source + p * (self.total_source - self.gas_source))))
         if self.outlet_cells.size:
             c = self.outlet_cells
@@ -208,7 +206,7 @@ class DarcyTwoPhaseModel(Model):
         return power
 
     def fields(self):
-        return {"S_g": np.array(self.S.value), "p": np.array(self.p.value)}
+        return {"S_g": np.array(self.S.value), "p": np.array(self.pressure.value)}
 
     def static_fields(self):
         return {"chi_prime": self.chi_prime.copy()}

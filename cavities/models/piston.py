@@ -40,11 +40,11 @@ class PistonMapping:
         L, _, r = self.factors
         s = 1.0 / L**2
         for flux in self.flux.values():
-            flux.scale = s
-        self.damage.scale = s
-        if s != self.scale:
-            self.scale = s
-            self.gradient_energy.set_scale(s)
+            flux.factor = s
+        self.damage.metric = s
+        if s != self.metric:
+            self.metric = s
+            self.gradient_energy.set_metric(s)
         u = self.domain.mapping_velocity(L, r)
         for name, flux in self.flux.items():
             flux.advection = u

@@ -46,11 +46,11 @@ class DamageEquation:
         [(1 + a W^+)/J] d - div(4 L_d J_f grad d) - [a (1-d) dW^+/dphi / J] phi = a [W^+ - (1-d) dW^+/dphi phi*] / J,
 
     with a = 4(1-Theta)/kappa_c and the Lagrangian d_XX = J d/dx(J dd/dx) (1/J lagged).
-    ``scale`` multiplies the diffusion coefficient: 1/L*^2 on a piston-mapped mesh (4.7a)."""
+    ``metric`` multiplies the diffusion coefficient: 1/L*^2 on a piston-mapped mesh (4.7a)."""
 
     def __init__(self, model, phi, d):
         self.model, self.phi, self.d = model, phi, d
-        self.scale = 1.0
+        self.metric = 1.0
         self.diag, self.dphi, self.const = model.coefficient(), model.coefficient(), model.coefficient()
         self.face = face_variable(model.mesh)
         self.equation = (NewtonSourceTerm(coeff=self.diag, var=d)
@@ -58,16 +58,16 @@ class DamageEquation:
                          - NewtonSourceTerm(coeff=self.dphi, var=phi) == self.const)
 
     def update(self):
-        p = self.model.params
+        params = self.model.params
         phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        W, dW = physics.tensile_energy_of_porosity(phi, p)
-        J = physics.jacobian(phi, p.phi0)
-        a = 4.0 * (1.0 - p.Theta) / p.kappa_c
+        W, dW = physics.tensile_energy_of_porosity(phi, params)
+        J = physics.jacobian(phi, params.phi0)
+        a = 4.0 * (1.0 - params.Theta) / params.kappa_c
         self.diag.setValue((1.0 + a * W) / J)
         self.dphi.setValue(a * (1.0 - d) * dW / J)
         self.const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
-        self.face.setValue(4.0 * p.L_d * self.scale
-                           * physics.jacobian(np.asarray(self.phi.arithmeticFaceValue), p.phi0))
+        self.face.setValue(4.0 * params.L_d * self.metric
+                           * physics.jacobian(np.asarray(self.phi.arithmeticFaceValue), params.phi0))
 
 
 class LiquidSolidModel(Model):
@@ -94,20 +94,19 @@ class LiquidSolidModel(Model):
         self.mechanics = mechanics or UniaxialMechanics()
         self.mechanics.require(domain, "LiquidSolidModel")
         super().__init__(domain, params, options)
-        p = params
         self.mixing = float(options.get("mixing", 1.0))
         phi = self.cell_variable("phi", phi_init)
         mu = self.cell_variable("mu_p", 0.0, old=False)
-        d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
+        d0 = physics.damage_local(np.asarray(phi.value), params) if d_init is None else d_init
         d = self.cell_variable("d", d0)
         self.phi, self.mu_p, self.d = phi, mu, d
         self.potential_of = {"phi": "mu_p"}
         self._newton_coefficients({"mu_p": ("phi", "d")})
-        self.gradient_energy = GradientEnergy(self.mesh, p, {("phi", "phi"): p.Gamma2}, damage=True)
+        self.gradient_energy = GradientEnergy(self.mesh, params, {("phi", "phi"): params.Gamma2}, damage=True)
         laplacian = self.gradient_energy.laplacian_terms({"phi": phi}, {"phi": mu})[mu]
         self.damage = self.mechanics.damage_equation(self, phi, d)
 
-        Q0 = p.Q0
+        Q0 = params.Q0
         # porosity flux Q0 in at the left (-w_left Q0 > 0), Q0 out at the right
         inflow = -Q0 * (domain.boundary_weights("left") + domain.boundary_weights("right"))
         evolution = (self.transient(phi)
@@ -121,15 +120,16 @@ class LiquidSolidModel(Model):
 
     def _local_potentials(self):
         """de/dphi of e(phi, d) = m phi log phi + mechanical energy, plus the damage-gradient part."""
-        p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
-        mix = physics.mixing_energy_derivatives(np.zeros_like(phi), phi, p)
-        e = physics.mechanical_energy_derivatives(phi, d, p)
-        h = e["b"] + self.mixing * mix["b"] + self.gradient_energy.damage_porosity_source(phi, d)
-        return {"mu_p": (h, {"phi": e["bb"] + self.mixing * mix["bb"], "d": e["bd"]})}
+        params, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
+        mix = physics.mixing_energy_derivatives(np.zeros_like(phi), phi, params)
+        e = physics.mechanical_energy_derivatives(phi, d, params)
+        h = e["phi"] + self.mixing * mix["phi"] + self.gradient_energy.damage_porosity_source(phi, d)
+        return {"mu_p": (h, {"phi": e["phi", "phi"] + self.mixing * mix["phi", "phi"], "d": e["phi", "d"]})}
 
     def local_energy(self):
-        p, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
-        return self.mixing * physics.mixing_energy(np.zeros_like(phi), phi, p) + physics.mechanical_energy(phi, d, p)
+        params, phi, d = self.params, np.asarray(self.phi.value), np.asarray(self.d.value)
+        return (self.mixing * physics.mixing_energy(np.zeros_like(phi), phi, params)
+                + physics.mechanical_energy(phi, d, params))
 
     def boundary_power(self):
         """The work of the through-flow: with the porosity flux Q0 at both ends and zero
@@ -206,26 +206,25 @@ class ThreePhaseModel(PistonMapping, Model):
         self.mechanics = mechanics or UniaxialMechanics()
         self.mechanics.require(domain, "ThreePhaseModel")
         super().__init__(domain, params, options)
-        p = params
         self.mapped = bool(domain.mapped)
-        if self.mapped and p.Q0:
-            raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] on a piston-mapped "
+        if self.mapped and params.Q0:
+            raise ParameterError(f"Q0 = {params.Q0!r} is outside the allowed range [0, 0] on a piston-mapped "
                                  "domain (the right wall fixes q = 0, §4.1.1)")
         phi_g = self.cell_variable("phi_g", phi_g_init)
         phi = self.cell_variable("phi", phi_init)
         mu_x = self.cell_variable("mu_x", 0.0, old=False)
         mu_p = self.cell_variable("mu_p", 0.0, old=False)
-        d0 = physics.damage_local(np.asarray(phi.value), p) if d_init is None else d_init
+        d0 = physics.damage_local(np.asarray(phi.value), params) if d_init is None else d_init
         d = self.cell_variable("d", d0)
         self.phi_g, self.phi, self.mu_x, self.mu_p, self.d = phi_g, phi, mu_x, mu_p, d
         unknowns = {"phi_g": phi_g, "phi": phi}
-        self.gradient_energy = GradientEnergy(self.mesh, p, physics.interface_matrix(p), damage=True)
+        self.gradient_energy = GradientEnergy(self.mesh, params, physics.interface_matrix(params), damage=True)
         self.potential_of = {"phi_g": "mu_x", "phi": "mu_p"}
         self._newton_coefficients({"mu_x": ("phi_g", "phi"),  # de/dphi_g does not depend on d
                                    "mu_p": ("phi_g", "phi", "d")})
         laplacians = self.gradient_energy.laplacian_terms(unknowns, {"phi_g": mu_x, "phi": mu_p})
-        gas, porosity = _three_phase_mobilities(p.Mr)
-        advect = domain.flow_velocity(p.Q0) if p.Q0 else None
+        gas, porosity = _three_phase_mobilities(params.Mr)
+        advect = domain.flow_velocity(params.Q0) if params.Q0 else None
         if self.mapped:  # the mapping velocity, set each step, shares the flux's convection term
             advect = np.zeros((domain.dim, self.mesh.numberOfFaces))
         terms = []
@@ -251,9 +250,9 @@ class ThreePhaseModel(PistonMapping, Model):
         partial derivatives at the current state."""
         a, b, d = (np.asarray(v.value) for v in (self.phi_g, self.phi, self.d))
         e = physics.bulk_energy_derivatives(a, b, d, self.params)
-        extra = self.gradient_energy.damage_porosity_source(b, d, self.scale)
-        return {"mu_x": (e["a"], {"phi_g": e["aa"], "phi": e["ab"]}),
-                "mu_p": (e["b"] + extra, {"phi_g": e["ab"], "phi": e["bb"], "d": e["bd"]})}
+        extra = self.gradient_energy.damage_porosity_source(b, d, self.metric)
+        return {"mu_x": (e["phi_g"], {"phi_g": e["phi_g", "phi_g"], "phi": e["phi_g", "phi"]}),
+                "mu_p": (e["phi"] + extra, {"phi_g": e["phi_g", "phi"], "phi": e["phi", "phi"], "d": e["phi", "d"]})}
 
     def local_energy(self):
         """The local part of the free energy (2.17) (:func:`~cavities.physics.bulk_energy`);

@@ -16,69 +16,71 @@ from .base import STEP_OPTIONS, Option, Scene
 
 
 # -- rigid imbibition (2.54)-(2.56) ----------------------------------------------
-def rigid_groups(p, o):
+def rigid_groups(params, options):
     """chi' = phi[chi_gl + chi_gsl(1 - phi)] and Gamma' = phi Gamma/2, unless given: the values
     (2.55)-(2.56) take from (2.39)-(2.40) at fixed phi (the printed chi_gs and phi Gamma are
     typos, docs/thesis-errata.md 4b; Fig 2.6 gives both directly)."""
-    chi = o["chi_prime"] if o["chi_prime"] is not None else p.phi0 * (p.chi_gl + p.chi_gsl * (1 - p.phi0))
-    gam = o["Gamma_prime"] if o["Gamma_prime"] is not None else 0.5 * p.phi0 * p.Gamma
+    chi = (options["chi_prime"] if options["chi_prime"] is not None
+           else params.phi0 * (params.chi_gl + params.chi_gsl * (1 - params.phi0)))
+    gam = options["Gamma_prime"] if options["Gamma_prime"] is not None else 0.5 * params.phi0 * params.Gamma
     return chi, gam
 
 
-def _build_rigid(scene, domain, p, o):
-    chi, gam = rigid_groups(p, o)
+def _build_rigid(scene, domain, params, options):
+    chi, gam = rigid_groups(params, options)
     if gam <= 0:
         raise ParameterError(f"Gamma_prime = {gam!r} is outside the allowed range (0, inf)")
-    return models.RigidModel(domain, p, dict(o, chi_prime=chi, Gamma_prime=gam),
-                             np.full(domain.ncells, 1.0 - o["S_l0"]))
+    return models.RigidModel(domain, params, dict(options, chi_prime=chi, Gamma_prime=gam),
+                             np.full(domain.ncells, 1.0 - options["S_l0"]))
 
 
 # -- rigid flow with the pressure solved: rigid-flow, injection (docs/model-2d.md) ----------
 
-def medium_chi_prime(domain, o):
+def medium_chi_prime(domain, options):
     """chi'(x) of a rigid scene: ``chi_prime`` plus ``chi_spread`` times a random field of
     correlation length ``chi_correlation`` (seed ``seed``); chi' > 2 everywhere (else the
     medium's two fluids would mix there and no front exists), checked here, before the run."""
-    chi = np.full(domain.ncells, float(o["chi_prime"]))
-    if o["chi_spread"]:
-        chi = chi + o["chi_spread"] * random_field(domain.centres, o["chi_correlation"], o["seed"])
+    chi = np.full(domain.ncells, float(options["chi_prime"]))
+    if options["chi_spread"]:
+        chi = chi + options["chi_spread"] * random_field(domain.centres, options["chi_correlation"], options["seed"])
     if chi.min() <= 2.0:
         raise ParameterError(
-            f"chi_spread = {o['chi_spread']!r} is outside the allowed range for chi_prime = {o['chi_prime']:g}: "
+            f"chi_spread = {options['chi_spread']!r} is outside the allowed range for "
+            f"chi_prime = {options['chi_prime']:g}: "
             f"chi' reaches {chi.min():.3g}; it must stay above 2 in every cell (lower chi_spread, or raise chi_prime)")
     return chi
 
 
-def _check_rigid_medium(p, o):
-    if not o["chi_prime"] > 2.0:
-        raise ParameterError(f"chi_prime = {o['chi_prime']!r} is outside the allowed range (2, inf): "
+def _check_rigid_medium(params, options):
+    if not options["chi_prime"] > 2.0:
+        raise ParameterError(f"chi_prime = {options['chi_prime']!r} is outside the allowed range (2, inf): "
                              "below 2 the two fluids mix and no displacement front exists")
 
 
-def _initial_saturation(o, chi, inject_gas=True):
+def _initial_saturation(options, chi, inject_gas=True):
     """The resident fluid at its binodal (mu = 0 in every cell, whatever chi'), unless S_init is given."""
-    if o["S_init"] is not None:
-        return np.full(len(chi), float(o["S_init"]))
+    if options["S_init"] is not None:
+        return np.full(len(chi), float(options["S_init"]))
     low = physics.symmetric_binodal_low(chi)
     return low if inject_gas else 1.0 - low
 
 
-def _build_rigid_flow(scene, domain, p, o):
-    chi = medium_chi_prime(domain, o)
-    gas = o["inject"] == "gas"
-    inflow = -domain.boundary_weights("left") * p.Q0 / p.phi0  # per unit porosity
-    return models.DarcyTwoPhaseModel(domain, p, o, _initial_saturation(o, chi, gas), chi,
+def _build_rigid_flow(scene, domain, params, options):
+    chi = medium_chi_prime(domain, options)
+    gas = options["inject"] == "gas"
+    inflow = -domain.boundary_weights("left") * params.Q0 / params.phi0  # per unit porosity
+    return models.DarcyTwoPhaseModel(domain, params, options, _initial_saturation(options, chi, gas), chi,
                                      outlet=domain.side_faces("right"),
                                      sources={"gas": inflow if gas else 0.0, "total": inflow})
 
 
-def _injection_domain(cells, o):
-    if o["geometry"] == "square":
-        return domains.bounded(cells, o["length"])
+def _injection_domain(cells, options):
+    if options["geometry"] == "square":
+        return domains.bounded(cells, options["length"])
     if np.ndim(cells) == 0:
         raise ParameterError(f"cells = {cells!r} is not allowed with geometry = 'disk'; allowed: NXxNY "
                              "(the disk's cell size is length/NX)")
-    return domains.gmsh_disk(o["length"] / 2.0, o["length"] / cells[0])
+    return domains.gmsh_disk(options["length"] / 2.0, options["length"] / cells[0])
 
 
 def inlet_cells(domain, radius):
@@ -90,12 +92,12 @@ def inlet_cells(domain, radius):
     return r <= max(radius, r.min() * (1 + 1e-9))
 
 
-def _build_injection(scene, domain, p, o):
-    chi = medium_chi_prime(domain, o)
-    inlet = inlet_cells(domain, o["inlet_radius"])
+def _build_injection(scene, domain, params, options):
+    chi = medium_chi_prime(domain, options)
+    inlet = inlet_cells(domain, options["inlet_radius"])
     V = np.asarray(domain.mesh.cellVolumes)
-    source = np.where(inlet, o["rate"] / (p.phi0 * np.sum(V[inlet])), 0.0)
-    return models.DarcyTwoPhaseModel(domain, p, o, _initial_saturation(o, chi), chi,
+    source = np.where(inlet, options["rate"] / (params.phi0 * np.sum(V[inlet])), 0.0)
+    return models.DarcyTwoPhaseModel(domain, params, options, _initial_saturation(options, chi), chi,
                                      outlet=np.asarray(domain.mesh.exteriorFaces),
                                      sources={"gas": source, "total": source})
 
@@ -120,7 +122,7 @@ RIGID_IMBIBITION = Scene(
     description="liquid injection into a rigid gas-saturated medium (Fig 2.6)",
     equations="(2.54)-(2.56)",
     preset="fig2_6",
-    domain=lambda n, o: domains.Bounded1D(n),
+    domain=lambda n, options: domains.Bounded1D(n),
     options={"chi_prime": Option(None, Range(), "chi' (default phi[chi_gl + chi_gsl(1-phi)], errata 4b)"),
              "Gamma_prime": Option(None, Range(0.0, math.inf, open_lo=True),
                                    "Gamma' (default phi Gamma/2, errata 4b)"),
@@ -128,9 +130,9 @@ RIGID_IMBIBITION = Scene(
              **STEP_OPTIONS},
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
-    build=_build_rigid, interfaces=lambda p, o: {"Gamma_prime": rigid_groups(p, o)[1]},
-    uses=lambda o: (("phi0", "Q0", "Mr") + (("chi_gl", "chi_gsl") if o["chi_prime"] is None else ())
-                    + (("Gamma1", "Gamma2", "Gamma3") if o["Gamma_prime"] is None else ())),
+    build=_build_rigid, interfaces=lambda params, options: {"Gamma_prime": rigid_groups(params, options)[1]},
+    uses=lambda options: (("phi0", "Q0", "Mr") + (("chi_gl", "chi_gsl") if options["chi_prime"] is None else ())
+                    + (("Gamma1", "Gamma2", "Gamma3") if options["Gamma_prime"] is None else ())),
 )
 
 
@@ -140,7 +142,7 @@ RIGID_FLOW = Scene(
                 "outlet at x = L (1D, or a 2D strip)",
     equations="(2.54) with (A.26)-(A.27): Darcy flow, elliptic pressure (docs/model-2d.md)",
     preset="fig2_6",
-    domain=lambda n, o: domains.bounded(n),
+    domain=lambda n, options: domains.bounded(n),
     options={**_MEDIUM_OPTIONS,
              "inject": Option("liquid", Choice(("liquid", "gas")),
                               "the fluid entering at x = 0 at the rate Q0 (liquid: imbibition, gas: drainage)"),
@@ -150,8 +152,8 @@ RIGID_FLOW = Scene(
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid_flow, check=_check_rigid_medium, stop=_rigid_flow_stop,
-    interfaces=lambda p, o: {"Gamma_prime": o["Gamma_prime"]}, dims=(1, 2),
-    uses=lambda o: ("phi0", "Q0", "Mr"),
+    interfaces=lambda params, options: {"Gamma_prime": options["Gamma_prime"]}, dims=(1, 2),
+    uses=lambda options: ("phi0", "Q0", "Mr"),
 )
 
 
@@ -161,7 +163,7 @@ INJECTION = Scene(
                 "saturated with the wetting one, outlet at p = 0 on the boundary (§6.1.1)",
     equations="(2.54) with (A.26)-(A.27): Darcy flow, elliptic pressure (docs/model-2d.md)",
     preset="injection",
-    domain=lambda n, o: _injection_domain(n, o),
+    domain=lambda n, options: _injection_domain(n, options),
     options={**_MEDIUM_OPTIONS,
              "geometry": Option("square", Choice(("square", "disk")),
                                 "square: the NX x NY grid of --cells; disk: a Gmsh triangle mesh of diameter "
@@ -177,6 +179,6 @@ INJECTION = Scene(
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5, damping=True, tol=1e-5,
                            easy_sweeps=5, hard_sweeps=8, max_sweeps=12),
     build=_build_injection, check=_check_rigid_medium, stop=_rigid_flow_stop,
-    interfaces=lambda p, o: {"Gamma_prime": o["Gamma_prime"]}, dims=(1, 2), mesh_files=True,
-    uses=lambda o: ("phi0", "Mr"),  # the rate is the option rate, not Q0
+    interfaces=lambda params, options: {"Gamma_prime": options["Gamma_prime"]}, dims=(1, 2), mesh_files=True,
+    uses=lambda options: ("phi0", "Mr"),  # the rate is the option rate, not Q0
 )

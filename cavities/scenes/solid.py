@@ -15,16 +15,16 @@ from .base import GRADIENT_FLOW, GRADIENT_FLOW_16_SWEEPS, GRADIENT_FLOW_BDF2, ST
 
 
 # -- liquid-solid through-flow (2.38), (2.48)-(2.49) ----------------------------
-def _liquid_solid_params(p, o):
-    if o["L_d_over_Gamma2"] is not None:
-        p = p.replace(L_d=o["L_d_over_Gamma2"] * p.Gamma2)
-    if p.Q0 == 0:
+def _liquid_solid_params(params, options):
+    if options["L_d_over_Gamma2"] is not None:
+        params = params.replace(L_d=options["L_d_over_Gamma2"] * params.Gamma2)
+    if params.Q0 == 0:
         raise ParameterError("Q0 = 0 is outside the allowed range (0, inf) for scene 'liquid-solid'")
-    return p
+    return params
 
 
-def _build_liquid_solid(scene, domain, p, o):
-    return models.LiquidSolidModel(domain, p, o, np.full(domain.ncells, p.phi0))
+def _build_liquid_solid(scene, domain, params, options):
+    return models.LiquidSolidModel(domain, params, options, np.full(domain.ncells, params.phi0))
 
 # -- spontaneous cavity formation: full model (2.36)-(2.45), (3.1)-(3.2) -------------
 def formation_noise(x, length, amplitude, modes, seed):
@@ -41,17 +41,17 @@ def formation_noise(x, length, amplitude, modes, seed):
     return amplitude * (np.sin(2 * np.pi * np.outer(x, n) / length + phase) @ amp) / scale
 
 
-def _build_formation(scene, domain, p, o):
-    if p.Q0 != 0:
-        raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'formation' "
+def _build_formation(scene, domain, params, options):
+    if params.Q0 != 0:
+        raise ParameterError(f"Q0 = {params.Q0!r} is outside the allowed range [0, 0] for scene 'formation' "
                              "(a through-flow on a periodic domain is a bulk translation, §3.1)")
-    phi_g0, phi0p = p.S0 * p.phi0, p.phi0 - abs(p.phi_star)
-    if not 0 < phi_g0 - o["amplitude"] < phi_g0 + o["amplitude"] < phi0p:
+    phi_g0, phi0p = params.S0 * params.phi0, params.phi0 - abs(params.phi_star)
+    if not 0 < phi_g0 - options["amplitude"] < phi_g0 + options["amplitude"] < phi0p:
         raise ParameterError(
-            f"amplitude = {o['amplitude']!r} is outside the allowed range: S0 phi0 +- amplitude must lie "
+            f"amplitude = {options['amplitude']!r} is outside the allowed range: S0 phi0 +- amplitude must lie "
             f"in (0, phi0 - phi_star) = (0, {phi0p:g})")
-    phi_g = phi_g0 + formation_noise(domain.x, domain.length, o["amplitude"], o["modes"], o["seed"])
-    return models.ThreePhaseModel(domain, p, o, phi_g, np.full(domain.ncells, phi0p))
+    phi_g = phi_g0 + formation_noise(domain.x, domain.length, options["amplitude"], options["modes"], options["seed"])
+    return models.ThreePhaseModel(domain, params, options, phi_g, np.full(domain.ncells, phi0p))
 
 def _formation_stop(domain, params, options):
     if options["stop"] == "formed":
@@ -66,73 +66,73 @@ _THREE_PHASE = ("phi0", "Mr", "D", "varsigma", "chi_gs", "chi_gl", "chi_gsl", "G
                 "kappa_c", "L_d", "Theta")
 
 
-def _three_phase_interfaces(p):
-    return {k: v for k, v in (("Gamma1", p.Gamma1), ("Gamma2", p.Gamma2), ("Gamma3", p.Gamma3)) if v > 0}
+def _three_phase_interfaces(params):
+    return {k: v for k, v in (("Gamma1", params.Gamma1), ("Gamma2", params.Gamma2), ("Gamma3", params.Gamma3)) if v > 0}
 
 # -- deformation-driven cavity collapse: piston-mapped domain (4.1)-(4.10) ---------
 
 
-def collapse_schedule(o):
+def collapse_schedule(options):
     """The piston schedule of the collapse options: advance at ``piston_speed`` to
     ``delta_star``, hold for ``hold``, then retract to ``retract_to`` (if set)."""
-    return domains.PistonSchedule.advance_hold_retract(o["piston_speed"], o["delta_star"],
-                                                       o["hold"], o["retract_to"])
+    return domains.PistonSchedule.advance_hold_retract(options["piston_speed"], options["delta_star"],
+                                                       options["hold"], options["retract_to"])
 
 
-def _collapse_t_end(o):
-    return collapse_schedule(o).t_end
+def _collapse_t_end(options):
+    return collapse_schedule(options).t_end
 
 
-def _collapse_times(o, t_end):
+def _collapse_times(options, t_end):
     """``snapshots`` equally spaced times on [0, t_end], the schedule's knots and the times
     at which the advancing piston passes the Fig 4.2 positions."""
-    sched = collapse_schedule(o)
-    extra = list(sched.knot_times) + [d / o["piston_speed"] for d in FIG4_2_DELTAS if d <= o["delta_star"]]
-    times = np.linspace(0.0, t_end, int(o["snapshots"])).tolist() + [t for t in extra if t <= t_end]
+    sched = collapse_schedule(options)
+    extra = list(sched.knot_times) + [d / options["piston_speed"] for d in FIG4_2_DELTAS if d <= options["delta_star"]]
+    times = np.linspace(0.0, t_end, int(options["snapshots"])).tolist() + [t for t in extra if t <= t_end]
     return tuple(sorted({min(float(f"{t:.12g}"), t_end) for t in times}))
 
 
-def collapse_initial_state(x, p, o):
+def collapse_initial_state(x, params, options):
     """(4.10) smoothed: a cavity on [1 - Delta_g0, 1] (phi_g = phi = 1) beside a relaxed
     liquid-saturated packing (phi_g = 0, phi = phi0), joined by H = (1 + tanh((x - x_c)/w))/2
     with x_c = 1 - Delta_g0 and w = ``width`` (default sqrt(Gamma)); the absent phases keep
     a fraction ``floor`` (the logarithms of (2.40) need every fraction in (0, 1)).  d = phi."""
-    w = o["width"] if o["width"] is not None else math.sqrt(p.Gamma)
-    eps = o["floor"]
-    H = 0.5 * (1.0 + np.tanh((np.asarray(x) - (1.0 - o["Delta_g0"])) / w))
+    w = options["width"] if options["width"] is not None else math.sqrt(params.Gamma)
+    eps = options["floor"]
+    H = 0.5 * (1.0 + np.tanh((np.asarray(x) - (1.0 - options["Delta_g0"])) / w))
     phi_g = eps + (1.0 - 3.0 * eps) * H      # packing: eps gas; cavity: 1 - 2 eps gas
-    phi = p.phi0 + (1.0 - eps - p.phi0) * H  # cavity: eps liquid, eps solid
+    phi = params.phi0 + (1.0 - eps - params.phi0) * H  # cavity: eps liquid, eps solid
     return phi_g, phi, phi.copy()
 
 
-def _check_collapse(p, o):
-    if p.Q0 != 0:
-        raise ParameterError(f"Q0 = {p.Q0!r} is outside the allowed range [0, 0] for scene 'collapse' "
+def _check_collapse(params, options):
+    if params.Q0 != 0:
+        raise ParameterError(f"Q0 = {params.Q0!r} is outside the allowed range [0, 0] for scene 'collapse' "
                              "(the impermeable right wall fixes q = 0, §4.1.1)")
-    if not o["floor"] < p.phi0 - o["floor"]:
-        raise ParameterError(f"floor = {o['floor']!r} is outside the allowed range (0, phi0/2) = "
-                             f"(0, {p.phi0 / 2:g})")
+    if not options["floor"] < params.phi0 - options["floor"]:
+        raise ParameterError(f"floor = {options['floor']!r} is outside the allowed range (0, phi0/2) = "
+                             f"(0, {params.phi0 / 2:g})")
     # the piston cannot squeeze the solid into less than its own volume: x in [delta, 1]
     # must hold the solid of the initial state, (1 - phi0)(1 - Delta_g0) + floor Delta_g0
-    solid = (1.0 - p.phi0) * (1.0 - o["Delta_g0"]) + o["floor"] * o["Delta_g0"]
-    if not o["delta_star"] < 1.0 - solid:
+    solid = (1.0 - params.phi0) * (1.0 - options["Delta_g0"]) + options["floor"] * options["Delta_g0"]
+    if not options["delta_star"] < 1.0 - solid:
         raise ParameterError(
-            f"delta_star = {o['delta_star']!r} is outside the allowed range [0, {1.0 - solid:.4g}) for "
-            f"phi0 = {p.phi0:g}, Delta_g0 = {o['Delta_g0']:g}: the solid (volume {solid:.4g}) cannot be "
+            f"delta_star = {options['delta_star']!r} is outside the allowed range [0, {1.0 - solid:.4g}) for "
+            f"phi0 = {params.phi0:g}, Delta_g0 = {options['Delta_g0']:g}: the solid (volume {solid:.4g}) cannot be "
             "compressed into less than its own volume")
 
 
-def _build_collapse(scene, domain, p, o):
-    phi_g, phi, d = collapse_initial_state(domain.x, p, o)
-    return models.ThreePhaseModel(domain, p, o, phi_g, phi, d_init=d)
+def _build_collapse(scene, domain, params, options):
+    phi_g, phi, d = collapse_initial_state(domain.x, params, options)
+    return models.ThreePhaseModel(domain, params, options, phi_g, phi, d_init=d)
 
 LIQUID_SOLID = Scene(
     name="liquid-solid",
     description="through-flow compression of a saturated packing to steady state (Fig 2.5)",
     equations="(2.38), (2.48)-(2.49)",
     preset="fig2_5",
-    domain=lambda n, o: domains.Bounded1D(
-        n, refine=None if o["refine_dx"] is None else (o["refine_x"], o["refine_dx"])),
+    domain=lambda n, options: domains.Bounded1D(
+        n, refine=None if options["refine_dx"] is None else (options["refine_x"], options["refine_dx"])),
     options={"refine_dx": Option(None, Range(0.0, 0.1, open_lo=True),
                                  "cell width on [0, refine_x] (default: uniform mesh)"),
              "refine_x": Option(0.3, Range(0.0, 1.0, open_lo=True, open_hi=True),
@@ -146,10 +146,10 @@ LIQUID_SOLID = Scene(
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
     build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
-    discretisation=GRADIENT_FLOW, interfaces=lambda p, o: {"Gamma2": p.Gamma2},
+    discretisation=GRADIENT_FLOW, interfaces=lambda params, options: {"Gamma2": params.Gamma2},
     # no gas: the chi's multiply phi_g; L_d follows Gamma2 unless L_d_over_Gamma2 is None
-    uses=lambda o: ("phi0", "D", "varsigma", "Gamma2", "kappa_c", "Theta", "Q0")
-                   + (("L_d",) if o["L_d_over_Gamma2"] is None else ()),
+    uses=lambda options: ("phi0", "D", "varsigma", "Gamma2", "kappa_c", "Theta", "Q0")
+                   + (("L_d",) if options["L_d_over_Gamma2"] is None else ()),
 )
 
 
@@ -158,7 +158,7 @@ FORMATION = Scene(
     description="spontaneous cavity formation from gas spread through the pores, periodic (Fig 3.1)",
     equations="(2.36)-(2.45), (3.1)-(3.2)",
     preset="fig3_1",
-    domain=lambda n, o: domains.Periodic1D(n, o["length"]),
+    domain=lambda n, options: domains.Periodic1D(n, options["length"]),
     options={"length": Option(1.0, Range(0.0, 100.0, open_lo=True),
                               "domain length L (thesis: 1); a shorter periodic cell holds fewer cavities"),
              "amplitude": Option(1e-10, Range(0.0, 0.5, open_lo=True),
@@ -173,8 +173,9 @@ FORMATION = Scene(
     cells=500, t_end=1.0, times=(0.0, 0.004, 0.006, 0.008, 1.0), stop=_formation_stop,
     stepper=StepperOptions(dt0=1e-7, dt_max=0.05, max_change=0.3, time_rtol=0.006, time_order=2, tol=1e-5,
                            max_sweeps=10, hard_sweeps=7, damping=True),
-    build=_build_formation, discretisation=GRADIENT_FLOW_BDF2, interfaces=lambda p, o: _three_phase_interfaces(p),
-    uses=lambda o: _THREE_PHASE + ("S0", "phi_star"),
+    build=_build_formation, discretisation=GRADIENT_FLOW_BDF2,
+    interfaces=lambda params, options: _three_phase_interfaces(params),
+    uses=lambda options: _THREE_PHASE + ("S0", "phi_star"),
 )
 
 
@@ -183,7 +184,7 @@ COLLAPSE = Scene(
     description="deformation-driven collapse of a cavity by a fluid-permeable piston (Figs 4.2-4.4)",
     equations="(2.36)-(2.45) mapped: (4.1)-(4.10)",
     preset="fig4_2",
-    domain=lambda n, o: domains.PistonMapped1D(n, collapse_schedule(o)),
+    domain=lambda n, options: domains.PistonMapped1D(n, collapse_schedule(options)),
     check=_check_collapse,
     options={"Delta_g0": Option(0.18, Range(0.0, 0.9, open_lo=True), "initial cavity size (4.10)"),
              "piston_speed": Option(1e-4, Range(0.0, 0.1, open_lo=True), "piston speed delta_dot"),
@@ -206,6 +207,6 @@ COLLAPSE = Scene(
     stepper=StepperOptions(dt0=1e-4, dt_max=1e6, max_change=0.3, tol=1e-5,
                            max_sweeps=16, hard_sweeps=7, damping=True),
     build=_build_collapse, discretisation=GRADIENT_FLOW_16_SWEEPS,
-    interfaces=lambda p, o: _three_phase_interfaces(p),
-    uses=lambda o: _THREE_PHASE,
+    interfaces=lambda params, options: _three_phase_interfaces(params),
+    uses=lambda options: _THREE_PHASE,
 )
