@@ -12,6 +12,8 @@ Equation numbers refer to the thesis.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy import optimize
 
@@ -34,29 +36,191 @@ def porosity_from_jacobian(J, phi0):
     return 1.0 - (1.0 - phi0) / J
 
 
-def sigma0(J, D, varsigma):
-    """Undamaged neo-Hookean effective stress sigma'_0(J) (2.42); tension positive."""
-    return (J - 1.0 / J + varsigma * np.log(J) / J) / D
+@dataclass(frozen=True)
+class NeoHookean:
+    """The skeleton's elastic law, written once: the neo-Hookean strain energy (A.1) in the
+    principal stretches, W = (G/2) sum_i (lambda_i^2 - 1 - 2 log lambda_i) + (Lambda/2)(log J)^2,
+    dimensionless by E_mix (G = 1/D, Lambda = varsigma/D), and its split into a tensile part W^+
+    (the stretches above 1, J above 1) and a compressive part W^- (A.2)-(A.3), so that
+    W^+ + W^- = W.  :meth:`skeleton` makes it from the Parameters.
+
+    Uniaxially, F = diag(J, 1, 1) (A.9), everything is a function of J: :meth:`energy_1d`
+    (W_el^0, (2.43)), :meth:`stress_1d` (sigma'_0 = dW/dJ, (A.14)), :meth:`stiffness_1d`, and the
+    split :meth:`tensile_energy_1d`, :meth:`compressive_energy_1d` (A.11)-(A.12).
+
+    In plane strain (F a 2x2 in-plane deformation gradient, lambda_3 = 1; arrays of shape
+    (..., 2, 2)): :meth:`energies` (W^+, W^-), :meth:`piola` (dW^+/dF, dW^-/dF), :meth:`tangent`
+    (d^2 W^+/dF dF, d^2 W^-/dF dF, shape (..., 2, 2, 2, 2)) and :meth:`cauchy`, the effective stress
+    (A.31) sigma' = [g(d) dW^+/dF + dW^-/dF] F^T / J.  The stretch part is a spectral function of
+    C = F^T F: its derivatives take the eigenvalues x_i = lambda_i^2 and the projections M_i of C,
+    with the divided difference (phi'(x_1) - phi'(x_2))/(x_1 - x_2) where the two differ (the
+    second derivative where they nearly coincide), so the tangent stays bounded at isotropic
+    states, where the split switches."""
+
+    D: float
+    varsigma: float
+
+    @classmethod
+    def skeleton(cls, params) -> "NeoHookean":
+        """The law of the Parameters' skeleton (D, varsigma)."""
+        return cls(params.D, params.varsigma)
+
+    @property
+    def G(self):
+        return 1.0 / self.D
+
+    @property
+    def Lambda(self):
+        return self.varsigma / self.D
+
+    # -- uniaxial: F = diag(J, 1, 1) (A.9)-(A.14), (2.41)-(2.43) ----------------------------
+    def stress_1d(self, J):
+        """Undamaged neo-Hookean effective stress sigma'_0(J) (2.42), (A.14); tension positive."""
+        return (J - 1.0 / J + self.varsigma * np.log(J) / J) / self.D
+
+    def stiffness_1d(self, J):
+        """d sigma'_0/dJ."""
+        return (1.0 + 1.0 / J**2 + self.varsigma * (1.0 - np.log(J)) / J**2) / self.D
+
+    def energy_1d(self, J):
+        """Neo-Hookean strain energy W_el^0(J) of (2.43); dW/dJ = sigma'_0."""
+        logJ = np.log(J)
+        return (J**2 - 1.0 - 2.0 * logJ + self.varsigma * logJ**2) / (2.0 * self.D)
+
+    def tensile_energy_1d(self, J):
+        """W^+ (2.43), (A.11): the strain energy where J > 1 (tension), zero in compression."""
+        return np.where(J > 1.0, self.energy_1d(J), 0.0)
+
+    def compressive_energy_1d(self, J):
+        """W^- (A.12): the strain energy where J < 1."""
+        return np.where(J < 1.0, self.energy_1d(J), 0.0)
+
+    # -- plane strain: F (..., 2, 2), lambda_3 = 1 (A.1)-(A.7), (A.31) --------------------------
+    @staticmethod
+    def _spectrum(F):
+        """Eigenvalues x_1 >= x_2 of C = F^T F and their projections M_1, M_2 (..., 2, 2)."""
+        F = np.asarray(F, float)
+        C = np.swapaxes(F, -1, -2) @ F
+        a, b, c = C[..., 0, 0], C[..., 0, 1], C[..., 1, 1]
+        half_gap = np.sqrt(0.25 * (a - c) ** 2 + b * b)
+        mean = 0.5 * (a + c)
+        x1, x2 = mean + half_gap, mean - half_gap
+        # the eigenvector of x1: (b, x1 - a) or (x1 - c, b), whichever is longer; any unit vector
+        # where C is isotropic (then M_1 only multiplies equal coefficients)
+        v1 = np.stack([b, x1 - a], axis=-1)
+        v2 = np.stack([x1 - c, b], axis=-1)
+        n1 = np.where((np.sum(v1 * v1, -1) >= np.sum(v2 * v2, -1))[..., None], v1, v2)
+        norm = np.sqrt(np.sum(n1 * n1, -1))
+        n1 = np.where((norm > 0)[..., None], n1 / np.where(norm > 0, norm, 1.0)[..., None],
+                      np.array([1.0, 0.0]))
+        M1 = n1[..., :, None] * n1[..., None, :]
+        M2 = np.eye(2) - M1
+        return x1, x2, M1, M2
+
+    @staticmethod
+    def _stretch_functions(x, tensile):
+        """phi(x) = x - 1 - log x on the split's side of x = 1 (x > 1 for W^+, x <= 1 for W^-),
+        0 on the other, and its first two derivatives.  phi is C1 at x = 1; its second derivative
+        jumps there, and x = 1 itself counts as compression, as in the 1D law (whose stiffness at
+        J = 1 is the undegraded one)."""
+        side = x > 1.0 if tensile else x <= 1.0
+        return (np.where(side, x - 1.0 - np.log(x), 0.0), np.where(side, 1.0 - 1.0 / x, 0.0),
+                np.where(side, 1.0 / x**2, 0.0))
+
+    def _volumetric(self, J, tensile):
+        """(Lambda/2)(log J)^2 on the split's side of J = 1 (J = 1 counts as compression), and
+        its two derivatives in J."""
+        side = J > 1.0 if tensile else J <= 1.0
+        logJ = np.log(J)
+        L = self.Lambda
+        return (np.where(side, 0.5 * L * logJ**2, 0.0), np.where(side, L * logJ / J, 0.0),
+                np.where(side, L * (1.0 - logJ) / J**2, 0.0))
+
+    @staticmethod
+    def _cofactor(F):
+        """dJ/dF = J F^-T of a 2x2 F."""
+        cof = np.empty_like(F)
+        cof[..., 0, 0], cof[..., 0, 1] = F[..., 1, 1], -F[..., 1, 0]
+        cof[..., 1, 0], cof[..., 1, 1] = -F[..., 0, 1], F[..., 0, 0]
+        return cof
+
+    def energies(self, F):
+        """(W^+, W^-) of the in-plane deformation gradients F (..., 2, 2), plane strain."""
+        F = np.asarray(F, float)
+        x1, x2, _, _ = self._spectrum(F)
+        J = np.linalg.det(F)
+        out = []
+        for tensile in (True, False):
+            stretch = sum(self._stretch_functions(x, tensile)[0] for x in (x1, x2))
+            out.append(0.5 * self.G * stretch + self._volumetric(J, tensile)[0])
+        return tuple(out)
+
+    def _stretch_derivatives(self, F, tensile):
+        """dpsi/dC (..., 2, 2) and d^2 psi/dC dC (..., 2, 2, 2, 2) of the stretch part
+        psi(C) = (G/2) sum_i phi(x_i), as symmetric tensors."""
+        x1, x2, M1, M2 = self._spectrum(F)
+        _, d1, dd1 = self._stretch_functions(x1, tensile)
+        _, d2, dd2 = self._stretch_functions(x2, tensile)
+        gap = x1 - x2
+        close = gap <= 1e-8 * np.maximum(x1, 1.0)
+        theta = np.where(close, 0.5 * (dd1 + dd2), (d1 - d2) / np.where(close, 1.0, gap))
+        half_G = 0.5 * self.G
+        first = half_G * (d1[..., None, None] * M1 + d2[..., None, None] * M2)
+        outer = lambda A, B: A[..., :, :, None, None] * B[..., None, None, :, :]
+        sym = lambda A, B: 0.5 * (A[..., :, None, :, None] * B[..., None, :, None, :]
+                                  + A[..., :, None, None, :] * B[..., None, :, :, None])
+        second = half_G * (dd1[..., None, None, None, None] * outer(M1, M1)
+                           + dd2[..., None, None, None, None] * outer(M2, M2)
+                           + theta[..., None, None, None, None] * (sym(M1, M2) + sym(M2, M1)))
+        return first, second
+
+    def piola(self, F):
+        """(dW^+/dF, dW^-/dF): the first Piola-Kirchhoff stresses of the two parts (..., 2, 2)."""
+        F = np.asarray(F, float)
+        J = np.linalg.det(F)
+        cof = self._cofactor(F)
+        out = []
+        for tensile in (True, False):
+            first, _ = self._stretch_derivatives(F, tensile)
+            dV = self._volumetric(J, tensile)[1]
+            out.append(2.0 * F @ first + dV[..., None, None] * cof)
+        return tuple(out)
+
+    def tangent(self, F):
+        """(d^2 W^+/dF dF, d^2 W^-/dF dF), A[..., i, J, k, L] = d^2 W/dF_iJ dF_kL."""
+        F = np.asarray(F, float)
+        J = np.linalg.det(F)
+        cof = self._cofactor(F)
+        eye = np.eye(2)
+        # d^2 J/dF dF: J = F00 F11 - F01 F10
+        d2J = np.zeros((2, 2, 2, 2))
+        d2J[0, 0, 1, 1] = d2J[1, 1, 0, 0] = 1.0
+        d2J[0, 1, 1, 0] = d2J[1, 0, 0, 1] = -1.0
+        out = []
+        for tensile in (True, False):
+            first, second = self._stretch_derivatives(F, tensile)
+            # 2 delta_ik (dpsi/dC)_LJ + 4 F_iM F_kN (d^2 psi/dC dC)_MJNL
+            A = 2.0 * eye[:, None, :, None] * np.swapaxes(first, -1, -2)[..., None, :, None, :]
+            A = A + 4.0 * np.einsum("...iM,...kN,...MJNL->...iJkL", F, F, second)
+            _, dV, ddV = self._volumetric(J, tensile)
+            A = A + ddV[..., None, None, None, None] * cof[..., :, :, None, None] * cof[..., None, None, :, :]
+            A = A + dV[..., None, None, None, None] * d2J
+            out.append(A)
+        return tuple(out)
+
+    def cauchy(self, F, g=1.0):
+        """The effective stress (A.31), sigma' = [g dW^+/dF + dW^-/dF] F^T / J, with the
+        degradation g = g(d) of the tensile part (..., 2, 2); symmetric."""
+        F = np.asarray(F, float)
+        P_plus, P_minus = self.piola(F)
+        g = np.asarray(g, float)[..., None, None]
+        J = np.linalg.det(F)[..., None, None]
+        return (g * P_plus + P_minus) @ np.swapaxes(F, -1, -2) / J
 
 
-def dsigma0_dJ(J, D, varsigma):
-    return (1.0 + 1.0 / J**2 + varsigma * (1.0 - np.log(J)) / J**2) / D
-
-
-def strain_energy(J, D, varsigma):
-    """Neo-Hookean strain energy W_el^0(J) of (2.43); dW/dJ = sigma'_0."""
-    logJ = np.log(J)
-    return (J**2 - 1.0 - 2.0 * logJ + varsigma * logJ**2) / (2.0 * D)
-
-
-def tensile_energy(J, D, varsigma):
-    """W^+ (2.43): the strain energy where J > 1 (tension), zero in compression."""
-    return np.where(J > 1.0, strain_energy(J, D, varsigma), 0.0)
-
-
-def compressive_energy(J, D, varsigma):
-    """W^- (A.12): the strain energy where J < 1."""
-    return np.where(J < 1.0, strain_energy(J, D, varsigma), 0.0)
+def skeleton(params) -> NeoHookean:
+    """The elastic law of the Parameters' skeleton (:class:`NeoHookean`)."""
+    return NeoHookean.skeleton(params)
 
 
 def degradation(d, Theta):
@@ -71,7 +235,7 @@ def ddegradation(d, Theta):
 def effective_stress(phi, d, params):
     """sigma'_xx (2.41): sigma'_0 in compression, g(d) sigma'_0 in tension."""
     J = jacobian(phi, params.phi0)
-    s0 = sigma0(J, params.D, params.varsigma)
+    s0 = skeleton(params).stress_1d(J)
     return np.where(J > 1.0, degradation(d, params.Theta) * s0, s0)
 
 
@@ -79,17 +243,19 @@ def effective_stress_derivatives(phi, d, params):
     """(d sigma'_xx/d phi, d sigma'_xx/d d) of (2.41)."""
     J = jacobian(phi, params.phi0)
     tension = J > 1.0
-    ds_dphi = dsigma0_dJ(J, params.D, params.varsigma) * djacobian_dphi(phi, params.phi0)
+    law = skeleton(params)
+    ds_dphi = law.stiffness_1d(J) * djacobian_dphi(phi, params.phi0)
     ds_dphi = np.where(tension, degradation(d, params.Theta) * ds_dphi, ds_dphi)
-    ds_dd = np.where(tension, ddegradation(d, params.Theta) * sigma0(J, params.D, params.varsigma), 0.0)
+    ds_dd = np.where(tension, ddegradation(d, params.Theta) * law.stress_1d(J), 0.0)
     return ds_dphi, ds_dd
 
 
 def tensile_energy_of_porosity(phi, params):
     """(W^+, dW^+/d phi) as functions of porosity, for the damage equation (2.38)."""
     J = jacobian(phi, params.phi0)
-    W = tensile_energy(J, params.D, params.varsigma)
-    dW = np.where(J > 1.0, sigma0(J, params.D, params.varsigma) * djacobian_dphi(phi, params.phi0), 0.0)
+    law = skeleton(params)
+    W = law.tensile_energy_1d(J)
+    dW = np.where(J > 1.0, law.stress_1d(J) * djacobian_dphi(phi, params.phi0), 0.0)
     return W, dW
 
 
@@ -313,7 +479,7 @@ def free_energy_densities(phi_g, phi, d, dphi_g, dphi, dd, params):
     mixing (2.20), elastic g(d) W^+ + W^- over J (2.22a), damage kappa_c (d^2/4 + L_d |d_X|^2)/J
     (2.23) with d_X = J d_x, and interfacial (2.25).  ``dphi_g, dphi, dd`` are x-derivatives."""
     J = jacobian(phi, params.phi0)
-    W = strain_energy(J, params.D, params.varsigma)
+    W = skeleton(params).energy_1d(J)
     elastic = np.where(J > 1.0, degradation(d, params.Theta) * W, W) / J
     damage = params.kappa_c * (0.25 * d**2 + params.L_d * (J * dd) ** 2) / J
     dphi_l = dphi - dphi_g
@@ -341,7 +507,7 @@ def mechanical_energy(phi, d, params):
     kappa_c d^2 / (4 J) (2.23), per unit current volume."""
     J = jacobian(phi, params.phi0)
     g = np.where(J > 1.0, degradation(d, params.Theta), 1.0)
-    return (g * strain_energy(J, params.D, params.varsigma) + 0.25 * params.kappa_c * d**2) / J
+    return (g * skeleton(params).energy_1d(J) + 0.25 * params.kappa_c * d**2) / J
 
 
 def mechanical_energy_derivatives(phi, d, params):
@@ -352,12 +518,13 @@ def mechanical_energy_derivatives(phi, d, params):
     (2.38) without its gradient term, is left to :class:`~cavities.models.DamageEquation`)."""
     s0 = 1.0 - params.phi0
     J = jacobian(phi, params.phi0)
-    W, sig = strain_energy(J, params.D, params.varsigma), sigma0(J, params.D, params.varsigma)
+    law = skeleton(params)
+    W, sig = law.energy_1d(J), law.stress_1d(J)
     tension = J > 1.0
     g = np.where(tension, degradation(d, params.Theta), 1.0)
     dg = np.where(tension, ddegradation(d, params.Theta), 0.0)
     return {"phi": (g * (J * sig - W) - 0.25 * params.kappa_c * d**2) / s0,
-            ("phi", "phi"): g * J**3 * dsigma0_dJ(J, params.D, params.varsigma) / s0**2,
+            ("phi", "phi"): g * J**3 * law.stiffness_1d(J) / s0**2,
             ("phi", "d"): (dg * (J * sig - W) - 0.5 * params.kappa_c * d) / s0}
 
 

@@ -37,7 +37,7 @@ def test_energies_of_a_uniform_state_and_of_a_gradient():
     e = dg.diagnose(X, dict(phi_g=phi_g, phi=phi, d=0 * X), P).energies
     J = physics.jacobian(0.48, P.phi0)
     assert e["mixing"] == pytest.approx(float(physics.mixing_energy(0.275, 0.48, P)))
-    assert e["elastic"] == pytest.approx(float(physics.strain_energy(J, P.D, P.varsigma) / J))
+    assert e["elastic"] == pytest.approx(float(physics.skeleton(P).energy_1d(J) / J))
     assert e["interface"] == 0 and e["damage"] == 0
     # a sinusoid of amplitude A in phi_g at fixed phi: interface energy (Gamma1+Gamma2-Gamma3) A^2 k^2 / 4
     A, k = 0.01, 2 * np.pi * 3

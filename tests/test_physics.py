@@ -38,13 +38,13 @@ def test_potential_derivatives_match_finite_differences(phi_g, phi):
 
 def test_stress_is_derivative_of_strain_energy_and_degrades_only_in_tension():
     J = np.array([0.7, 0.95, 1.0, 1.3, 2.5])
-    dW = (physics.strain_energy(J + H, P.D, P.varsigma) - physics.strain_energy(J - H, P.D, P.varsigma)) / (2 * H)
-    np.testing.assert_allclose(physics.sigma0(J, P.D, P.varsigma), dW, atol=1e-8)
-    assert physics.sigma0(1.0, P.D, P.varsigma) == 0.0
+    dW = (physics.skeleton(P).energy_1d(J + H) - physics.skeleton(P).energy_1d(J - H)) / (2 * H)
+    np.testing.assert_allclose(physics.skeleton(P).stress_1d(J), dW, atol=1e-8)
+    assert physics.skeleton(P).stress_1d(1.0) == 0.0
     phi = physics.porosity_from_jacobian(J, P.phi0)
     d = np.full_like(J, 0.9)
     s = physics.effective_stress(phi, d, P)
-    s0 = physics.sigma0(J, P.D, P.varsigma)
+    s0 = physics.skeleton(P).stress_1d(J)
     np.testing.assert_allclose(s[J <= 1], s0[J <= 1])
     np.testing.assert_allclose(s[J > 1], physics.degradation(0.9, P.Theta) * s0[J > 1])
     ds_dphi, ds_dd = physics.effective_stress_derivatives(phi, d, P)

@@ -144,9 +144,9 @@ def test_calculate_keys_and_stable_state():
 
 # -- printed Appendix C against the exact coefficients ------------------------------------
 def _elastic_fd(p):
-    """d sigma'_0/d phi at phi0' by central differences of physics.sigma0 (2.42), (2.44)."""
+    """d sigma'_0/d phi at phi0' by central differences of the law's sigma'_0 (2.42), (2.44)."""
     phi0p, h = p.phi0 - p.phi_star, 1e-6
-    s = lambda f: physics.sigma0(physics.jacobian(f, p.phi0), p.D, p.varsigma)
+    s = lambda f: physics.skeleton(p).stress_1d(physics.jacobian(f, p.phi0))
     return (s(phi0p + h) - s(phi0p - h)) / (2 * h)
 
 

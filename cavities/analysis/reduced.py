@@ -154,7 +154,7 @@ def energy_parts(R, phi_g_b, phi_l_b, phi_s_bar, phi_g_bar, p: Parameters):
 def elastic_energy(phi_s_w, p: Parameters):
     """F_E (3.13) = W_el^0(J_w)/J_w with J_w = (1 - phi0)/phi_s^w, i.e. (2.44)."""
     J = physics.jacobian(1.0 - np.asarray(phi_s_w, float), p.phi0)
-    return physics.strain_energy(J, p.D, p.varsigma) / J
+    return physics.skeleton(p).energy_1d(J) / J
 
 
 def total_energy(R, phi_g_b, phi_l_b, phi_s_bar, phi_g_bar, p: Parameters):

@@ -29,7 +29,7 @@ from ..parameters import Parameters
 
 def _dsigma_dphi(phi, p):
     J = physics.jacobian(phi, p.phi0)
-    return physics.dsigma0_dJ(J, p.D, p.varsigma) * physics.djacobian_dphi(phi, p.phi0)
+    return physics.skeleton(p).stiffness_1d(J) * physics.djacobian_dphi(phi, p.phi0)
 
 
 def _mobility(phi):
@@ -87,7 +87,7 @@ class SharpSolution:
     def stress(self, x):
         phi = self.porosity(x)
         J = physics.jacobian(np.minimum(phi, self.params.phi0), self.params.phi0)
-        return np.where(np.asarray(x) < self.delta, 0.0, physics.sigma0(J, self.params.D, self.params.varsigma))
+        return np.where(np.asarray(x) < self.delta, 0.0, physics.skeleton(self.params).stress_1d(J))
 
 
 def solve(p):

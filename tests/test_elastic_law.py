@@ -1,0 +1,129 @@
+"""The skeleton's elastic law (physics.NeoHookean), checked on its own (no FiPy): the split
+neo-Hookean energy (A.1)-(A.3) in plane strain, its stress and tangent against finite
+differences, homogeneous deformations against closed forms, objectivity, and the reduction to
+the uniaxial law (2.41)-(2.43), (A.13) that the 1D models use."""
+import numpy as np
+import pytest
+
+from cavities import physics
+from cavities.parameters import Parameters
+
+LAW = physics.NeoHookean(D=0.5, varsigma=0.1)   # G = 2, Lambda = 0.2
+
+
+def _rotation(a):
+    return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+
+def _deformations(seed=0, n=40):
+    """Random in-plane deformation gradients with det > 0 over the regimes of the split: both
+    stretches above 1, both below, one on each side, and near-isotropic ones."""
+    rng = np.random.default_rng(seed)
+    F = []
+    for k in range(n):
+        l1, l2 = np.exp(rng.uniform(-0.6, 0.6, 2))
+        if k % 5 == 0:
+            l2 = l1 * (1 + 1e-10 * rng.standard_normal())  # nearly equal stretches
+        F.append(_rotation(rng.uniform(0, np.pi)) @ np.diag([l1, l2]) @ _rotation(rng.uniform(0, np.pi)).T)
+    return np.array(F)
+
+
+def _full_energy(F):
+    """(A.1) in plane strain from the singular values, without the split."""
+    lam = np.linalg.svd(F, compute_uv=False)
+    J = np.prod(lam, axis=-1)
+    return 0.5 * LAW.G * np.sum(lam**2 - 1 - 2 * np.log(lam), axis=-1) + 0.5 * LAW.Lambda * np.log(J) ** 2
+
+
+def test_the_split_parts_add_up_to_the_neo_hookean_energy():
+    F = _deformations()
+    W_plus, W_minus = LAW.energies(F)
+    np.testing.assert_allclose(W_plus + W_minus, _full_energy(F), rtol=1e-12, atol=1e-14)
+    assert np.all(W_plus >= 0) and np.all(W_minus >= 0)
+    # pure tension (both stretches > 1, J > 1): all tensile; pure compression: all compressive
+    up, down = np.diag([1.3, 1.1]), np.diag([0.8, 0.9])
+    assert LAW.energies(up)[1] == 0.0 and LAW.energies(down)[0] == 0.0
+
+
+def test_stress_and_tangent_are_the_derivatives_of_the_energy():
+    """dW/dF against central differences of W, and d^2 W/dF dF against differences of dW/dF, in
+    every regime (one stretch on each side of 1 included, and near-repeated stretches)."""
+    h = 1e-6
+    for F in _deformations(seed=1):
+        P = LAW.piola(F)
+        A = LAW.tangent(F)
+        for part in (0, 1):
+            num_P = np.zeros((2, 2))
+            num_A = np.zeros((2, 2, 2, 2))
+            for k in range(2):
+                for L in range(2):
+                    E = np.zeros((2, 2))
+                    E[k, L] = h
+                    num_P[k, L] = (LAW.energies(F + E)[part] - LAW.energies(F - E)[part]) / (2 * h)
+                    num_A[:, :, k, L] = (LAW.piola(F + E)[part] - LAW.piola(F - E)[part]) / (2 * h)
+            np.testing.assert_allclose(P[part], num_P, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(A[part], num_A, rtol=1e-5, atol=1e-6)
+            np.testing.assert_allclose(A[part], np.transpose(A[part], (2, 3, 0, 1)), atol=1e-12)  # symmetric
+
+
+def test_a_rigid_rotation_carries_no_stress_and_the_stress_is_objective():
+    for a in (0.3, 1.2, 2.9):
+        R = _rotation(a)
+        np.testing.assert_allclose(LAW.cauchy(R, g=0.5), 0.0, atol=1e-14)
+        assert max(LAW.energies(R)) < 1e-28
+    for F in _deformations(seed=2, n=10):
+        R = _rotation(0.7)
+        np.testing.assert_allclose(LAW.energies(R @ F), LAW.energies(F), rtol=1e-12, atol=1e-14)
+        for g in (1.0, 0.3):
+            s, sR = LAW.cauchy(F, g), LAW.cauchy(R @ F, g)
+            np.testing.assert_allclose(sR, R @ s @ R.T, rtol=1e-10, atol=1e-12)
+            np.testing.assert_allclose(s, np.swapaxes(s, -1, -2), atol=1e-13)
+
+
+def test_homogeneous_deformations_give_the_closed_form_neo_hookean_stress():
+    """Undamaged (g = 1): sigma' = (G (B - I) + Lambda log J I)/J for uniaxial, biaxial and
+    simple-shear deformations, B = F F^T (the neo-Hookean Cauchy stress of (A.1))."""
+    for F in (np.diag([1.4, 1.0]), np.diag([0.7, 1.0]), np.diag([1.2, 0.8]), np.diag([1.1, 1.1]),
+              np.array([[1.0, 0.35], [0.0, 1.0]]), np.array([[1.0, -0.6], [0.0, 1.0]])):
+        J = np.linalg.det(F)
+        expected = (LAW.G * (F @ F.T - np.eye(2)) + LAW.Lambda * np.log(J) * np.eye(2)) / J
+        np.testing.assert_allclose(LAW.cauchy(F), expected, rtol=1e-12, atol=1e-14)
+
+
+def test_uniaxial_deformation_gives_the_1d_law_and_its_split():
+    """F = diag(J, 1) (A.9): W^+ = W_el^0 and sigma'_xx = g(d) sigma'_0 in tension, W^- = W_el^0
+    and sigma'_xx = sigma'_0 in compression (A.11)-(A.14), the functions of J the 1D models use;
+    the transverse stress is Lambda log J / J (the lateral confinement's)."""
+    p = Parameters(D=0.5, varsigma=0.1, Theta=1e-4)
+    law = physics.skeleton(p)
+    assert law == LAW
+    J = np.array([0.6, 0.9, 0.999, 1.001, 1.3, 2.5])
+    F = np.zeros((len(J), 2, 2))
+    F[:, 0, 0], F[:, 1, 1] = J, 1.0
+    W_plus, W_minus = law.energies(F)
+    np.testing.assert_allclose(W_plus, law.tensile_energy_1d(J), rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(W_minus, law.compressive_energy_1d(J), rtol=1e-12, atol=1e-16)
+    d = 0.7
+    g = physics.degradation(d, p.Theta)
+    sigma = law.cauchy(F, np.where(J > 1, g, 1.0))
+    phi = physics.porosity_from_jacobian(J, p.phi0)
+    np.testing.assert_allclose(sigma[:, 0, 0], physics.effective_stress(phi, d, p), rtol=1e-12)
+    np.testing.assert_allclose(sigma[:, 0, 1], 0.0, atol=1e-15)
+    # the split by principal stretches: in tension lambda_1 = J > 1 is tensile, lambda_2 = 1 is
+    # neither, so the transverse stress is the degraded volumetric part alone
+    np.testing.assert_allclose(sigma[:, 1, 1], np.where(J > 1, g, 1.0) * law.Lambda * np.log(J) / J, rtol=1e-12)
+    np.testing.assert_allclose(law.stress_1d(J), (law.G * (J**2 - 1) + law.Lambda * np.log(J)) / J, rtol=1e-12)
+
+
+@pytest.mark.parametrize("F", [np.eye(2), np.diag([1.0 + 1e-9, 1.0 - 1e-9]), np.array([[1.0, 1e-7], [0.0, 1.0]])])
+def test_the_tangent_is_finite_where_the_split_switches(F):
+    """At (and next to) the undeformed state both stretches are 1, where the split switches and
+    the eigenvalues coincide: the tangent is bounded (the divided difference of phi'), and there
+    the sum of the parts is the linear-elastic stiffness G (delta_ik delta_JL + delta_iL delta_kJ)
+    + Lambda delta_iJ delta_kL."""
+    A_plus, A_minus = LAW.tangent(F)
+    assert np.all(np.isfinite(A_plus)) and np.all(np.isfinite(A_minus))
+    I = np.eye(2)
+    linear = (LAW.G * (np.einsum("ik,JL->iJkL", I, I) + np.einsum("iL,kJ->iJkL", I, I))
+              + LAW.Lambda * np.einsum("iJ,kL->iJkL", I, I))
+    np.testing.assert_allclose(A_plus + A_minus, linear, atol=1e-6)
