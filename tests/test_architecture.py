@@ -65,7 +65,7 @@ def test_the_analysis_layer_and_the_figure_pipeline_import_without_fipy(module):
 #: docs/architecture.md's layers: a module may import its own layer and the ones below
 LAYERS = {
     0: ("__init__", "parameters", "physics", "results", "interrupts", "errors", "fipy_env", "cli_options",
-        "linalg", "random_fields", "contract"),
+        "linalg", "random_fields", "contract", "mechanics"),
     1: ("analysis",),
     2: ("faces", "fipy_fast", "terms", "solvers"),
     3: ("domains", "models", "stepper", "trackers"),

@@ -1,0 +1,279 @@
+"""The staggered (MAC) layout of the 2D solid on a rectangular grid of FiPy's cell order: cell
+unknowns at the centres (FiPy's), the solid's normal velocity on the faces, its displacement at
+the vertices, and the sparse operators between them.  No FiPy: the grid is (nx, ny, dx, dy) and
+which directions are periodic; :meth:`StaggeredGrid.fipy_faces` maps FiPy's face numbering to
+this one for the coefficients that FiPy's terms need.
+
+Numbering (x fastest, FiPy's cell order):
+
+* cell (i, j), i < nx, j < ny: ``i + nx j``;
+* vertex (I, J) at (I dx, J dy), I < nvx, J < nvy (nvx = nx if x is periodic, else nx + 1):
+  ``I + nvx J``;
+* x-face (I, j) at x = I dx, between cells (I - 1, j) and (I, j), normal +x: ``I + nvx j``;
+* y-face (i, J) at y = J dy, between cells (i, J - 1) and (i, J), normal +y: ``i + nx J``
+  (nvy of them per column).
+
+On a bounded side the outermost faces are boundary faces (one cell), and the outermost vertices
+lie on the boundary."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+
+@dataclass(frozen=True)
+class StaggeredGrid:
+    nx: int
+    ny: int
+    dx: float
+    dy: float
+    periodic_x: bool = False
+    periodic_y: bool = False
+
+    # -- counts ---------------------------------------------------------------------------
+    @property
+    def ncells(self):
+        return self.nx * self.ny
+
+    @property
+    def nvx(self):
+        return self.nx if self.periodic_x else self.nx + 1
+
+    @property
+    def nvy(self):
+        return self.ny if self.periodic_y else self.ny + 1
+
+    @property
+    def nvertices(self):
+        return self.nvx * self.nvy
+
+    @property
+    def nxfaces(self):
+        return self.nvx * self.ny
+
+    @property
+    def nyfaces(self):
+        return self.nx * self.nvy
+
+    @property
+    def nfaces(self):
+        """x-faces first, then y-faces (the order of the face velocity unknowns)."""
+        return self.nxfaces + self.nyfaces
+
+    @property
+    def cell_volume(self):
+        return self.dx * self.dy
+
+    # -- index helpers --------------------------------------------------------------------
+    def cell(self, i, j):
+        i, j = np.asarray(i), np.asarray(j)
+        return (i % self.nx) + self.nx * (j % self.ny)
+
+    def vertex(self, I, J):
+        return (np.asarray(I) % self.nvx) + self.nvx * (np.asarray(J) % self.nvy)
+
+    def xface(self, I, j):
+        return (np.asarray(I) % self.nvx) + self.nvx * (np.asarray(j) % self.ny)
+
+    def yface(self, i, J):
+        return self.nxfaces + (np.asarray(i) % self.nx) + self.nx * (np.asarray(J) % self.nvy)
+
+    @cached_property
+    def cell_ij(self):
+        j, i = np.divmod(np.arange(self.ncells), self.nx)
+        return i, j
+
+    @cached_property
+    def vertex_IJ(self):
+        J, I = np.divmod(np.arange(self.nvertices), self.nvx)
+        return I, J
+
+    @cached_property
+    def vertex_positions(self):
+        I, J = self.vertex_IJ
+        return np.column_stack([I * self.dx, J * self.dy])
+
+    @cached_property
+    def xface_Ij(self):
+        j, I = np.divmod(np.arange(self.nxfaces), self.nvx)
+        return I, j
+
+    @cached_property
+    def yface_iJ(self):
+        J, i = np.divmod(np.arange(self.nyfaces), self.nx)
+        return i, J
+
+    @cached_property
+    def boundary_faces(self):
+        """Faces on a bounded side (one adjacent cell), as a boolean mask over all faces."""
+        mask = np.zeros(self.nfaces, bool)
+        if not self.periodic_x:
+            I, _ = self.xface_Ij
+            mask[:self.nxfaces] = (I == 0) | (I == self.nx)
+        if not self.periodic_y:
+            _, J = self.yface_iJ
+            mask[self.nxfaces:] = (J == 0) | (J == self.ny)
+        return mask
+
+    @cached_property
+    def face_cells(self):
+        """(minus, plus): the cells on either side of each face along its normal (the one cell
+        twice on a boundary face), and ``areas``, ``distances`` of the faces."""
+        I, j = self.xface_Ij
+        i, J = self.yface_iJ
+        minus = np.concatenate([self.cell(np.where(I == 0, 0, I - 1) if not self.periodic_x else I - 1, j),
+                                self.cell(i, np.where(J == 0, 0, J - 1) if not self.periodic_y else J - 1)])
+        plus = np.concatenate([self.cell(np.where(I == self.nx, self.nx - 1, I), j),
+                               self.cell(i, np.where(J == self.ny, self.ny - 1, J))])
+        return minus, plus
+
+    @cached_property
+    def face_areas(self):
+        return np.concatenate([np.full(self.nxfaces, self.dy), np.full(self.nyfaces, self.dx)])
+
+    @cached_property
+    def face_distances(self):
+        return np.concatenate([np.full(self.nxfaces, self.dx), np.full(self.nyfaces, self.dy)])
+
+    @cached_property
+    def face_normal_axis(self):
+        """0 for x-faces, 1 for y-faces."""
+        return np.concatenate([np.zeros(self.nxfaces, int), np.ones(self.nyfaces, int)])
+
+    # -- operators ------------------------------------------------------------------------
+    @cached_property
+    def divergence(self):
+        """(ncells x nfaces): the divergence of normal face fluxes, (1/V) sum_f A_f (n_f . n_out)
+        F_f (boundary faces included: their fluxes are whatever the caller puts there)."""
+        minus, plus = self.face_cells
+        A, V = self.face_areas, self.cell_volume
+        f = np.arange(self.nfaces)
+        rows = np.concatenate([minus, plus])
+        cols = np.concatenate([f, f])
+        vals = np.concatenate([A / V, -A / V])
+        bnd = self.boundary_faces
+        I, _ = self.xface_Ij
+        i, J = self.yface_iJ
+        # a boundary face is outflow of its one cell if it is the upper end, inflow if the lower
+        lower = np.concatenate([I == 0, J == 0]) & bnd
+        upper = np.concatenate([I == self.nx, J == self.ny]) & bnd
+        keep_minus = ~lower   # at a lower boundary face there is no cell below
+        keep_plus = ~upper
+        sel = np.concatenate([keep_minus, keep_plus])
+        return sp.csr_matrix((vals[sel], (rows[sel], cols[sel])), shape=(self.ncells, self.nfaces))
+
+    @cached_property
+    def gradient(self):
+        """(nfaces x ncells): (c_plus - c_minus)/d_f on interior faces, zero rows on boundary
+        faces (minus the transposed divergence times V/(A d): the pair of a gradient flow)."""
+        minus, plus = self.face_cells
+        d = self.face_distances
+        interior = ~self.boundary_faces
+        f = np.flatnonzero(interior)
+        return sp.csr_matrix((np.concatenate([1.0 / d[f], -1.0 / d[f]]),
+                              (np.concatenate([f, f]), np.concatenate([plus[f], minus[f]]))),
+                             shape=(self.nfaces, self.ncells))
+
+    @cached_property
+    def face_average(self):
+        """(nfaces x ncells): the arithmetic mean of the two cells of a face (the cell's value
+        on a boundary face), FiPy's arithmeticFaceValue on a uniform grid."""
+        minus, plus = self.face_cells
+        f = np.arange(self.nfaces)
+        return sp.csr_matrix((np.full(2 * self.nfaces, 0.5), (np.concatenate([f, f]), np.concatenate([minus, plus]))),
+                             shape=(self.nfaces, self.ncells))
+
+    @cached_property
+    def cell_gradient_of_vertices(self):
+        """(dx_op, dy_op), each (ncells x nvertices): the cell-average x- and y-derivative of a
+        bilinear vertex field (exact for the cell's bilinear interpolant: its gradient at the
+        centre), d/dx = [(v(I+1,J) + v(I+1,J+1)) - (v(I,J) + v(I,J+1))]/(2 dx)."""
+        i, j = self.cell_ij
+        c = np.arange(self.ncells)
+        ops = []
+        for axis, h in ((0, self.dx), (1, self.dy)):
+            rows, cols, vals = [], [], []
+            for (a, b), s in (((1, 0), 1), ((1, 1), 1), ((0, 0), -1), ((0, 1), -1)):
+                I, J = (i + a, j + b) if axis == 0 else (i + b, j + a)
+                rows.append(c)
+                cols.append(self.vertex(I, J))
+                vals.append(np.full(self.ncells, s / (2.0 * h)))
+            ops.append(sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                     shape=(self.ncells, self.nvertices)))
+        return tuple(ops)
+
+    @cached_property
+    def vertex_velocity(self):
+        """(vx_op, vy_op): (nvertices x nfaces) each, the vertex velocity components from the
+        normal face velocities: v_x the mean of the two x-faces that meet at the vertex, v_y the
+        mean of the two y-faces (the one face of a vertex on a bounded side)."""
+        I, J = self.vertex_IJ
+        v = np.arange(self.nvertices)
+        ops = []
+        for axis in (0, 1):
+            rows, cols, vals = [], [], []
+            if axis == 0:  # x-faces (I, J - 1) and (I, J)
+                lo_ok = np.ones(self.nvertices, bool) if self.periodic_y else J > 0
+                hi_ok = np.ones(self.nvertices, bool) if self.periodic_y else J < self.ny
+                lo, hi = self.xface(I, J - 1), self.xface(I, J)
+            else:          # y-faces (I - 1, J) and (I, J)
+                lo_ok = np.ones(self.nvertices, bool) if self.periodic_x else I > 0
+                hi_ok = np.ones(self.nvertices, bool) if self.periodic_x else I < self.nx
+                lo, hi = self.yface(I - 1, J), self.yface(I, J)
+            w = 1.0 / (lo_ok.astype(float) + hi_ok)
+            for ok, f in ((lo_ok, lo), (hi_ok, hi)):
+                rows.append(v[ok])
+                cols.append(f[ok])
+                vals.append(w[ok])
+            ops.append(sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                                     shape=(self.nvertices, self.nfaces)))
+        return tuple(ops)
+
+    @cached_property
+    def vertex_gradient(self):
+        """(dx_op, dy_op): (nvertices x nvertices) each, central differences of a vertex field at
+        the vertices, (v(I+1) - v(I-1))/(2h); one-sided on a bounded side."""
+        I, J = self.vertex_IJ
+        v = np.arange(self.nvertices)
+        ops = []
+        for axis, (K, n, h, periodic) in enumerate(((I, self.nvx, self.dx, self.periodic_x),
+                                                    (J, self.nvy, self.dy, self.periodic_y))):
+            step = (lambda k: self.vertex(I + k, J)) if axis == 0 else (lambda k: self.vertex(I, J + k))
+            if periodic:
+                hi, lo, width = step(1), step(-1), np.full(self.nvertices, 2.0 * h)
+            else:
+                hi = np.where(K < n - 1, step(1), v)
+                lo = np.where(K > 0, step(-1), v)
+                width = np.where((K > 0) & (K < n - 1), 2.0 * h, h)
+            ops.append(sp.csr_matrix((np.concatenate([1.0 / width, -1.0 / width]),
+                                      (np.concatenate([v, v]), np.concatenate([hi, lo]))),
+                                     shape=(self.nvertices, self.nvertices)))
+        return tuple(ops)
+
+    @cached_property
+    def vertex_face_neighbours(self):
+        """For the damage-gradient energy: the two vertices at the ends of each face (x-face
+        (I, j): vertices (I, j), (I, j + 1); y-face (i, J): (i, J), (i + 1, J))."""
+        I, j = self.xface_Ij
+        i, J = self.yface_iJ
+        return (np.concatenate([self.vertex(I, j), self.vertex(i, J)]),
+                np.concatenate([self.vertex(I, j + 1), self.vertex(i + 1, J)]))
+
+    # -- FiPy's numbering -----------------------------------------------------------------------
+    def fipy_faces(self, mesh):
+        """The index into this grid's faces of each of FiPy's faces of ``mesh`` (FiPy keeps the
+        duplicate faces of a periodic side: those map to the face they duplicate)."""
+        centres = np.asarray(mesh.faceCenters).T
+        normals = np.asarray(mesh.faceNormals).T
+        vertical = np.abs(normals[:, 0]) > 0.5  # normal along x: an x-face
+        out = np.empty(len(centres), int)
+        I = np.rint(centres[vertical, 0] / self.dx).astype(int)
+        j = np.floor(centres[vertical, 1] / self.dy).astype(int)
+        out[vertical] = self.xface(I, j)
+        i = np.floor(centres[~vertical, 0] / self.dx).astype(int)
+        J = np.rint(centres[~vertical, 1] / self.dy).astype(int)
+        out[~vertical] = self.yface(i, J)
+        return out
