@@ -214,6 +214,22 @@ class Bounded2D(Grid2DDomain):
     kind = "bounded-2d"
 
 
+class Strip2D(Grid2DDomain):
+    """A strip [0, L] x [0, W] with flux boundaries on its left and right sides and periodic in
+    y: the 2D version of :class:`Bounded1D` whose y-invariant states are the 1D ones.  It carries
+    the staggered layout of the 2D solid (:attr:`staggered`)."""
+
+    kind = "strip-2d"
+    grid = staticmethod(fp.PeriodicGrid2DTopBottom)
+
+    @property
+    def staggered(self):
+        from .mechanics.grid import StaggeredGrid
+        nx, ny = self.shape
+        h = self.length / nx
+        return StaggeredGrid(nx, ny, h, h, periodic_x=False, periodic_y=True)
+
+
 def mesh_from_polygons(points, polygons):
     """A FiPy 2D mesh from vertex coordinates (V, 2 or 3) and cells (each an array of vertex
     indices: triangles, quads or any polygons): faces are the cells' edges, each once; every

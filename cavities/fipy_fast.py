@@ -617,3 +617,20 @@ class SchurAMGSolver(LinearLUSolver):
             return SymmetricOrderLUSolver._solve_(self, L, x, b)
         self._setConvergence(suite="scipy", code=0, iterations=iterations, residual=residual)
         return solved
+
+
+class ExtendedSystemSolver(LinearLUSolver):
+    """FiPy's solver interface for a coupled FiPy system that a model extends by unknowns and
+    equations of its own (the 2D solid's displacement, face velocities and pore potential):
+    ``_solve_`` hands FiPy's assembled matrix (CSR), start vector and right-hand side to
+    ``extension(A, x, b)``, which solves the whole Newton system and returns FiPy's part of the
+    solution.  One linear system per sweep, FiPy's terms assembled by FiPy.  In stock mode too
+    (FiPy's matrices are SciPy matrices either way)."""
+
+    extension = None
+
+    def _solve_(self, L, x, b):
+        A = L.matrix.tocsr() if hasattr(L, "matrix") else sp.csr_matrix(L)
+        x[:] = self.extension(A, np.asarray(x), np.asarray(b))
+        self._setConvergence(suite="scipy", code=0, iterations=1, residual=0.0)
+        return x

@@ -117,15 +117,23 @@ class NeoHookean:
         M2 = np.eye(2) - M1
         return x1, x2, M1, M2
 
-    @staticmethod
-    def _stretch_functions(x, tensile):
+    #: the second derivative of the stretch split takes the compressive side for squared stretches
+    #: up to 1 + this: a uniaxial deformation has its transverse stretch at exactly 1, where the
+    #: split switches, and round-off on either side would flip the tangent between degraded and
+    #: undegraded stiffness (a ratio of 1/Theta) from one Newton sweep to the next; the energy and
+    #: the stress keep the exact switch (their difference over the band is O(band^2) and O(band))
+    SWITCH_BAND = 1e-9
+
+    @classmethod
+    def _stretch_functions(cls, x, tensile):
         """phi(x) = x - 1 - log x on the split's side of x = 1 (x > 1 for W^+, x <= 1 for W^-),
         0 on the other, and its first two derivatives.  phi is C1 at x = 1; its second derivative
-        jumps there, and x = 1 itself counts as compression, as in the 1D law (whose stiffness at
-        J = 1 is the undegraded one)."""
+        jumps there, and x = 1 itself (within :attr:`SWITCH_BAND`) counts as compression, as in
+        the 1D law (whose stiffness at J = 1 is the undegraded one)."""
         side = x > 1.0 if tensile else x <= 1.0
+        curved = x > 1.0 + cls.SWITCH_BAND if tensile else x <= 1.0 + cls.SWITCH_BAND
         return (np.where(side, x - 1.0 - np.log(x), 0.0), np.where(side, 1.0 - 1.0 / x, 0.0),
-                np.where(side, 1.0 / x**2, 0.0))
+                np.where(curved, 1.0 / x**2, 0.0))
 
     def _volumetric(self, J, tensile):
         """(Lambda/2)(log J)^2 on the split's side of J = 1 (J = 1 counts as compression), and

@@ -127,3 +127,18 @@ def test_the_tangent_is_finite_where_the_split_switches(F):
     linear = (LAW.G * (np.einsum("ik,JL->iJkL", I, I) + np.einsum("iL,kJ->iJkL", I, I))
               + LAW.Lambda * np.einsum("iJ,kL->iJkL", I, I))
     np.testing.assert_allclose(A_plus + A_minus, linear, atol=1e-6)
+
+
+def test_the_tangent_does_not_flip_with_round_off_at_the_switch():
+    """A uniaxial deformation has its transverse stretch at exactly 1, where the split's second
+    derivative jumps: stretches within NeoHookean.SWITCH_BAND of 1 take the compressive
+    (undegraded) tangent on both sides, so that round-off cannot swap the degraded and the
+    undegraded stiffness between Newton sweeps; the stress keeps the exact switch."""
+    eps = 1e-12
+    A_above = LAW.tangent(np.diag([1.3, 1.0 + eps]))
+    A_below = LAW.tangent(np.diag([1.3, 1.0 - eps]))
+    for part_above, part_below in zip(A_above, A_below):
+        np.testing.assert_allclose(part_above, part_below, atol=1e-9)
+    # beyond the band the tensile side is the tensile one
+    far_plus, far_minus = LAW.tangent(np.diag([1.3, 1.0 + 1e-6]))
+    assert far_plus[1, 1, 1, 1] > A_above[0][1, 1, 1, 1] + 0.5 * LAW.G

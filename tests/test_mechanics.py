@@ -141,3 +141,18 @@ def test_shape_stretch_gradient():
                 E[k, l] = h
                 num = (shape_stretch(G + E, axis)[0] - shape_stretch(G - E, axis)[0]) / (2 * h)
                 np.testing.assert_allclose(grad[:, k, l], num, rtol=1e-6, atol=1e-8)
+
+
+def test_the_velocity_defect_sees_only_what_the_vertices_cannot():
+    """StaggeredGrid.velocity_defect: zero for linear face velocities away from the walls, the
+    velocity itself for the sign-alternating tangential pattern (which moves no vertex)."""
+    g = StaggeredGrid(8, 6, 0.125, 0.125, periodic_x=False, periodic_y=True)
+    S = g.velocity_defect
+    (I, j), (i, J) = g.xface_Ij, g.yface_iJ
+    alternating = np.concatenate([np.zeros(g.nxfaces), (-1.0) ** i])
+    assert np.max(np.abs(g.vertex_velocity[1] @ alternating)[(g.vertex_IJ[0] > 0) & (g.vertex_IJ[0] < 8)]) == 0.0
+    interior_y = np.concatenate([np.zeros(g.nxfaces, bool), (i > 0) & (i < 7)])
+    np.testing.assert_allclose((S @ alternating)[interior_y], alternating[interior_y], atol=1e-15)
+    linear = np.concatenate([0.3 * I * g.dx + 0.1, 0.7 * (i + 0.5) * g.dx - 0.2])
+    assert np.max(np.abs(S @ linear)[interior_y]) < 1e-14
+    assert np.max(np.abs(S @ linear)[:g.nxfaces]) < 1e-14

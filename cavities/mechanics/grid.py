@@ -206,6 +206,15 @@ class StaggeredGrid:
         return tuple(ops)
 
     @cached_property
+    def cell_average_of_vertices(self):
+        """(ncells x nvertices): the mean of a cell's four vertex values (its bilinear
+        interpolant at the centre)."""
+        i, j = self.cell_ij
+        c = np.repeat(np.arange(self.ncells), 4)
+        cols = np.stack([self.vertex(i + a, j + b) for a in (0, 1) for b in (0, 1)], axis=1).ravel()
+        return sp.csr_matrix((np.full(4 * self.ncells, 0.25), (c, cols)), shape=(self.ncells, self.nvertices))
+
+    @cached_property
     def vertex_velocity(self):
         """(vx_op, vy_op): (nvertices x nfaces) each, the vertex velocity components from the
         normal face velocities: v_x the mean of the two x-faces that meet at the vertex, v_y the
@@ -231,6 +240,24 @@ class StaggeredGrid:
             ops.append(sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                                      shape=(self.nvertices, self.nfaces)))
         return tuple(ops)
+
+    @cached_property
+    def velocity_defect(self):
+        """(nfaces x nfaces): a face's normal velocity minus the mean of the same component at
+        its two end vertices (:attr:`vertex_velocity`).  Zero for a linear velocity field (O(h^2)
+        for a smooth one) and the face velocity itself for the pattern that the vertex average
+        cannot see: normal velocities alternating in sign across the faces of a row (y-faces
+        along x, x-faces along y), which move no vertex and change no cell's volume.  The 2D
+        solid damps it (docs/model-2d.md)."""
+        ends = self.vertex_face_neighbours
+        vx, vy = self.vertex_velocity
+        xf = (self.face_normal_axis == 0)[:, None]
+        rows_x = sp.diags(xf.ravel().astype(float))
+        rows_y = sp.diags((~xf).ravel().astype(float))
+        E0 = sp.csr_matrix((np.ones(self.nfaces), (np.arange(self.nfaces), ends[0])), shape=(self.nfaces, self.nvertices))
+        E1 = sp.csr_matrix((np.ones(self.nfaces), (np.arange(self.nfaces), ends[1])), shape=(self.nfaces, self.nvertices))
+        mean = 0.5 * (rows_x @ (E0 + E1) @ vx + rows_y @ (E0 + E1) @ vy)
+        return (sp.identity(self.nfaces, format="csr") - mean).tocsr()
 
     @cached_property
     def vertex_gradient(self):

@@ -1,6 +1,7 @@
 """FiPy models: coupled CellVariables and split (second-order) equations, one module per physics
 (:mod:`.base`: the machinery every model shares; :mod:`.cahn_hilliard`; :mod:`.darcy`: rigid media;
-:mod:`.solid1d`: the models with a solid, in 1D; :mod:`.piston`: the piston-mapped domain).
+:mod:`.solid1d`: the models with a solid, in 1D; :mod:`.solid2d`: the liquid-solid model in 2D,
+its mechanics assembled around FiPy's equations; :mod:`.piston`: the piston-mapped domain).
 
 Each fourth-order Cahn-Hilliard-type equation is split into an evolution
 equation for a volume fraction and an equation for its chemical potential; the
@@ -22,6 +23,8 @@ model               unknowns                    thesis
 CahnHilliardModel   c, mu                       any free energy f(c), mobility M(c)
 GasLiquidModel      phi_g, mu_x                 (2.46)-(2.47) (a CahnHilliardModel)
 LiquidSolidModel    phi, mu_p, d                (2.38), (2.48)-(2.49)
+LiquidSolid2DModel  phi, mu_p, d; assembled:    (A.26b-c), (A.27), (A.28), (A.31),
+                    mu, v (faces), u (vertices) (A.33) without gas; a periodic strip
 RigidModel          S_g, mu                     (2.54)-(2.56)
 DarcyTwoPhaseModel  S_g, mu, p                  (2.54) with the pressure solved
                                                 (A.26)-(A.27); any mesh
@@ -40,7 +43,8 @@ from .cahn_hilliard import CahnHilliardModel, GasLiquidModel
 from .darcy import CLOSED_PRESSURE_PIN, DarcyTwoPhaseModel, RigidModel
 from .piston import PistonMapping
 from .solid1d import DamageEquation, LiquidSolidModel, ThreePhaseModel, UniaxialMechanics
+from .solid2d import LiquidSolid2DModel
 
 __all__ = ["CLOSED_PRESSURE_PIN", "CahnHilliardModel", "DamageEquation", "DarcyTwoPhaseModel", "GasLiquidModel",
-           "GradientEnergy", "LiquidSolidModel", "Model", "PistonMapping", "RigidModel", "ThreePhaseModel",
+           "GradientEnergy", "LiquidSolid2DModel", "LiquidSolidModel", "Model", "PistonMapping", "RigidModel", "ThreePhaseModel",
            "UniaxialMechanics", "mu_equation"]

@@ -1,0 +1,436 @@
+"""The liquid-solid model in 2D (thesis (A.26b-c), (A.27), (A.28), (A.31), (A.33) without gas): a
+soft porous skeleton with finite-strain, split neo-Hookean elasticity and damage, saturated with
+one liquid, on a rectangular grid (docs/model-2d.md, "The solid in 2D").
+
+Unknowns.  FiPy's cell variables as in 1D: the porosity ``phi`` (it carries the volume change,
+J = (1 - phi0)/(1 - phi), and is conserved by the transport), its potential ``mu_p`` = dE/dphi
+and the damage ``d``; and, assembled here, the liquid potential ``mu`` (= p + Psi_l, the
+multiplier of the mixture's incompressibility) in the cells, the solid's normal velocity ``v``
+on the faces and its Eulerian displacement ``u`` = x - xi at the vertices (xi the reference map,
+whose gradient G = I - grad u gives the shape of the deformation, :mod:`cavities.mechanics.cell`).
+
+Equations: the discrete gradient flow of the energy
+
+    E = sum_c V e(phi_c, G_c, d_c) + (Gamma_2/2) sum_f A d (D phi)^2 + kappa_c L_d sum_f A d b_nn (D d)^2,
+
+(e the cell energy of :class:`~cavities.mechanics.cell.CellEnergy`, b_nn the shape's stretch
+normal to the face: the reference-frame damage gradient |grad_0 d|^2/J along the face normal),
+with the Darcy dissipation sum_f A d |w_f|^2 / phi_f and the constraint div(v + w) = 0:
+
+    weight (phi - phi_n)/dt - H = div(phi_s,f v)                 solid mass (the porosity's change)
+    mu_p = de/dphi - Gamma_2 lap phi                              FiPy's potential equation
+    [d - a (1 - d) W^+]/J - div(4 L_d b_nn grad d) = 0            the damage equation (2.38)
+    div(v + w) = 0,   w = -phi_f grad mu                          incompressibility, Darcy (A.27)
+    phi_s,f (D^T V mu_p)_f + (R^T Y)_f = (D^T V mu)_f             force balance on each face
+    weight (u - u_n)/dt - H_u = v - (v . grad) u                   the displacement moves with the solid
+
+where Y_a = sum_b X_b d_a xi_b at the vertices, X = dE/du: the rate of the energy is the power
+of the face velocities, Edot = sum_f v_f [phi_s,f (D^T V mu_p)_f + (R^T Y)_f], so the force on a
+face is its conjugate and the energy falls by the dissipation (docs/model-2d.md).  For a
+y-invariant state these are the 1D liquid-solid equations exactly (v = 0 on y-faces, u_y = 0,
+and u_x consistent with phi): tested against the 1D scene.
+
+Boundaries (a :class:`~cavities.domains.Strip2D`, periodic in y): at x = 0 and x = L no solid
+crosses (v = 0) and the liquid enters and leaves at the rate Q0 (w = Q0); gradients of phi and d
+vanish there; mu is pinned in the first cell (only its differences enter)."""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from .. import physics
+from ..errors import InadmissibleState
+from ..mechanics.cell import CellEnergy, deformation, shape_stretch
+from ..parameters import ParameterError
+from ..terms import couple
+from .base import GradientEnergy, Model
+from .solid1d import DamageEquation
+
+
+class DamageEquation2D(DamageEquation):
+    """The damage equation (2.38) with the driving energy W^+ of the 2D cell (its porosity part
+    Newton-linearised by FiPy, its shape part by the model's extension) and the face coefficient
+    4 L_d b_nn of the reference-frame gradient (at the iterate; its derivative in u is the
+    extension's).  The factor 1/J(phi) of the local terms is not differentiated (as in 1D)."""
+
+    def update(self):
+        model, params = self.model, self.model.params
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        cells = model._cells
+        W, dW = cells["W_plus"], cells["dW_plus"][..., 0]
+        J = physics.jacobian(phi, params.phi0)
+        a = 4.0 * (1.0 - params.Theta) / params.kappa_c
+        self.diag.setValue((1.0 + a * W) / J)
+        self.dphi.setValue(a * (1.0 - d) * dW / J)
+        self.const.setValue(a * (W - (1.0 - d) * dW * phi) / J)
+        self.face.setValue(4.0 * params.L_d * model._b_nn[model._fipy_faces])
+
+
+class LiquidSolid2DModel(Model):
+    """The liquid-solid model on a :class:`~cavities.domains.Strip2D`; see the module docstring."""
+
+    evolved = ("phi", "d", "u")
+    #: the friction eta on the velocity defect of :attr:`StaggeredGrid.velocity_defect
+    #: <cavities.mechanics.grid.StaggeredGrid.velocity_defect>`: the dissipation
+    #: eta sum_f V (v_f - mean of its end vertices' velocity)^2 joins the Darcy dissipation.  It
+    #: vanishes for y-invariant and for linear velocity fields (O(h^4) for smooth ones), and
+    #: without it the sign-alternating tangential pattern is held only by the left wall's
+    #: vertices (in the y-invariant runs it reached 6e-6 against velocities of 1e-2)
+    STABILISATION = 1.0
+    fractions = ("phi",)
+    rate_limited = ("phi",)
+
+    def __init__(self, domain, params, options, phi_init, d_init=None):
+        if not hasattr(domain, "staggered"):
+            raise ParameterError(f"the 2D solid needs a rectangular grid with a staggered layout (a strip); "
+                                 f"got a {domain.kind} domain")
+        super().__init__(domain, params, options)
+        self.grid = g = domain.staggered
+        self.mixing = float(options.get("mixing", 0.0))
+        self.cell = CellEnergy(params, self.mixing)
+        phi = self.cell_variable("phi", phi_init)
+        mu_p = self.cell_variable("mu_p", 0.0, old=False)
+        d0 = physics.damage_local(np.asarray(phi.value), params) if d_init is None else d_init
+        d = self.cell_variable("d", d0)
+        self.phi, self.mu_p, self.d = phi, mu_p, d
+        self.potential_of = {"phi": "mu_p"}
+        # the assembled unknowns: mu (cells), v (faces, zero on the boundary), u (2, vertices)
+        self.mu = np.zeros(g.ncells)
+        self.v = np.zeros(g.nfaces)
+        self.u = np.zeros((2, g.nvertices))
+        self.u_old = self.u.copy()
+        self._u_history = np.zeros_like(self.u)
+        self.free = np.flatnonzero(~g.boundary_faces)
+        self.interior = ~g.boundary_faces
+        # the vertices that do not move: the right side (x = L), where the permeable wall holds
+        # the packing (no slip; without it a periodic strip could slide rigidly along y)
+        I, _ = g.vertex_IJ
+        self.held = I == g.nx
+        self._Rv = tuple(sp.diags((~self.held).astype(float)) @ R for R in g.vertex_velocity)
+        # the liquid through the sides: w = Q0 on the x-boundary faces (in at x = 0, out at x = L)
+        self.w_boundary = np.where(g.boundary_faces & (g.face_normal_axis == 0), params.Q0, 0.0)
+        self._fipy_faces = g.fipy_faces(self.mesh)
+        # the damping of the face-velocity pattern the vertices cannot see (see _stabilised)
+        self.stabilisation = float(options.get("stabilisation", self.STABILISATION))
+        S = g.velocity_defect
+        self._S_damping = (self.stabilisation * g.cell_volume) * (S.T @ S).tocsr()
+        self._update_cells()
+        self._newton_coefficients({"mu_p": ("phi", "d")})
+        self.gradient_energy = GradientEnergy(self.mesh, params, {("phi", "phi"): params.Gamma2})
+        laplacian = self.gradient_energy.laplacian_terms({"phi": phi}, {"phi": mu_p})[mu_p]
+        self.damage = DamageEquation2D(self, phi, d)
+        evolution = self.transient(phi) == 0.0
+        potential = self._potential_equation("mu_p", laplacian)
+        self.equation = couple(evolution, potential, self.damage.equation, variables=(phi, mu_p, d),
+                               sparse=self.options.get("sparse_assembly", True))
+        from .. import fipy_fast
+        self._solver = fipy_fast.ExtendedSystemSolver(tolerance=1e-12, criterion="unscaled", iterations=1)
+        self._solver.extension = self._solve_extended
+        self._start()
+
+    # -- geometry of the deformation ------------------------------------------------------------
+    def _G(self, u=None):
+        """G = grad xi = I - grad u of every cell (N, 2, 2), grad u_ab = d_b u_a."""
+        u = self.u if u is None else u
+        cg = self.grid.cell_gradient_of_vertices
+        G = np.empty((self.grid.ncells, 2, 2))
+        for a in range(2):
+            for b in range(2):
+                G[:, a, b] = (1.0 if a == b else 0.0) - cg[b] @ u[a]
+        return G
+
+    def _update_cells(self):
+        """The cell energy, its derivatives and the face shape factors at the current iterate."""
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        G = self._G()
+        self._Gc = G
+        self._cells = self.cell.evaluate(phi, G, d)
+        g = self.grid
+        Gf = self._face_G(G)
+        bx, dbx = shape_stretch(Gf, 0)
+        by, dby = shape_stretch(Gf, 1)
+        xf = g.face_normal_axis == 0
+        self._Gf = Gf
+        self._b_nn = np.where(xf, bx, by)
+        self._db_nn = np.where(xf[:, None, None], dbx, dby)
+
+    def _local_potentials(self):
+        self._update_cells()
+        c = self._cells
+        return {"mu_p": (c["grad"][:, 0], {"phi": c["hess"][:, 0, 0], "d": c["hess"][:, 0, 5]})}
+
+    # -- state ------------------------------------------------------------------------------------
+    def get_state(self):
+        state = super().get_state()
+        state.update(mu=self.mu.copy(), v=self.v.copy(), u=self.u.copy())
+        return state
+
+    def set_state(self, state, old=True):
+        rest = {k: v for k, v in state.items() if k in self.variables}
+        super().set_state(rest, old)
+        if "mu" in state:
+            self.mu = np.array(state["mu"], float)
+        if "v" in state:
+            self.v = np.array(state["v"], float)
+        if "u" in state:
+            self.u = np.array(state["u"], float)
+            if old:
+                self.u_old = self.u.copy()
+
+    def update_old(self):
+        super().update_old()
+        self.u_old = self.u.copy()
+
+    def evolved_values(self):
+        out = {name: np.array(self.variables[name].value) for name in ("phi", "d")}
+        out["u"] = self.u.copy()
+        return out
+
+    def set_history(self, weight, c=0.0, older=None, dt=None, dt_old=None):
+        super().set_history(weight, c, older, dt, dt_old)
+        self._u_history = c * (self.u - older["u"]) / dt if c else np.zeros_like(self.u)
+
+    def check_admissible(self):
+        super().check_admissible()
+        for name, a in (("mu", self.mu), ("v", self.v), ("u", self.u)):
+            if not np.all(np.isfinite(a)):
+                raise InadmissibleState(f"{name} is not finite", reason=f"{name} not finite")
+        det = np.linalg.det(self._G())
+        if det.min() <= 0.0:
+            c = int(np.argmin(det))
+            x, y = np.asarray(self.mesh.cellCenters)[:, c]
+            raise InadmissibleState(f"the deformation inverts the cell at (x, y) = ({x:.4g}, {y:.4g}): "
+                                    f"det grad xi = {det[c]:.3g} <= 0", reason="a cell inverted")
+
+    # -- one Newton sweep -------------------------------------------------------------------------
+    def sweep(self, dt, solver):
+        self._dt = dt
+        self.update_coefficients()
+        residual = self.equation.sweep(dt=dt, solver=self._solver)
+        d = self.variables["d"]
+        d.setValue(np.clip(np.asarray(d.value), 0.0, 1.0))
+        return residual
+
+    def _face_G(self, G):
+        """G on the faces: the mean of the two cells' (the face's own on a boundary)."""
+        A = self.grid.face_average
+        return np.transpose(np.array([[A @ G[:, a, b] for b in range(2)] for a in range(2)]), (2, 0, 1))
+
+    def _X(self):
+        """X = dE/du at the vertices (2, nV): the elastic part and the damage-gradient part."""
+        g, V = self.grid, self.grid.cell_volume
+        cg = g.cell_gradient_of_vertices
+        grad = self._cells["grad"]
+        X = np.zeros((2, g.nvertices))
+        for a in range(2):
+            for b in range(2):
+                X[a] -= cg[b].T @ (V * grad[:, 1 + 2 * a + b])
+        Xd = self._damage_gradient_force()
+        return X + Xd
+
+    def _damage_gradient_force(self):
+        """dE_dgrad/du (2, nV) of E_dgrad = kappa_c L_d sum_f A d b_nn (D d)^2 (interior faces)."""
+        g, params = self.grid, self.params
+        kl = params.kappa_c * params.L_d
+        out = np.zeros((2, g.nvertices))
+        if kl == 0.0:
+            return out
+        Dd = g.gradient @ np.asarray(self.d.value)
+        w = kl * g.face_areas * g.face_distances * Dd**2 * self.interior
+        cg = g.cell_gradient_of_vertices
+        for a in range(2):
+            for b in range(2):
+                # dG_f,ab/du_a = -Avg Cg[b]
+                out[a] -= cg[b].T @ (g.face_average.T @ (w * self._db_nn[:, a, b]))
+        return out
+
+    def _solve_extended(self, A, x, b):
+        """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
+        g = self.grid
+        N, nF, nV = g.ncells, g.nfaces, g.nvertices
+        V = g.cell_volume
+        phi = np.asarray(self.phi.value)
+        mu_p = np.asarray(self.mu_p.value)
+        d = np.asarray(self.d.value)
+        params = self.params
+        c = self._cells
+        hess = c["hess"]
+        Dv, Grad, Avg = g.divergence, g.gradient, g.face_average
+        cg = g.cell_gradient_of_vertices
+        Rv = self._Rv
+        VG = g.vertex_gradient
+        free = self.free
+        Sfree = sp.identity(nF, format="csr")[:, free]  # full faces <- free faces
+        phi_s_f = 1.0 - Avg @ phi
+        k_f = Avg @ phi
+        v, mu, u = self.v, self.mu, self.u
+        Gmu = Grad @ mu
+        interior = self.interior.astype(float)
+        diag = sp.diags
+        # -- residuals at the iterate ---------------------------------------------------------
+        w_full = -k_f * Gmu * interior + self.w_boundary
+        r_phi_add = -V * (Dv @ (phi_s_f * v))
+        r_mu = V * (Dv @ (v + w_full))
+        r_mu[0] = mu[0]
+        X = self._X()
+        dxi = [[(1.0 if a == bb else 0.0) - VG[a] @ u[bb] for bb in range(2)] for a in range(2)]  # d_a xi_b
+        Y = [sum(X[bb] * dxi[a][bb] for bb in range(2)) for a in range(2)]
+        force = phi_s_f * (Dv.T @ (V * mu_p)) + sum(Rv[a].T @ Y[a] for a in range(2)) - Dv.T @ (V * mu)
+        force = force + self._S_damping @ v
+        r_v = force[free]
+        vv = [Rv[a] @ v for a in range(2)]
+        wt = self._time_weight.value
+        wt = float(np.asarray(wt).ravel()[0])
+        dt = self._dt
+        r_u = [V * (wt * (u[bb] - self.u_old[bb]) / dt - self._u_history[bb] - vv[bb]
+                    + sum(vv[a] * (VG[a] @ u[bb]) for a in range(2))) for bb in range(2)]
+        # -- Jacobian blocks --------------------------------------------------------------------
+        Z = lambda m, n: sp.csr_matrix((m, n))
+        # phi rows (FiPy's): couplings to phi (through phi_s,f) and v
+        J_phi_phi = V * (Dv @ diag(v) @ Avg)
+        J_phi_v = -V * (Dv @ diag(phi_s_f) @ Sfree)
+        # mu_p rows: d(-V h)/du, h = de/dphi
+        J_mup_u = [V * sum(diag(hess[:, 0, 1 + 2 * a + bb]) @ cg[bb] for bb in range(2)) for a in range(2)]
+        # d rows: the shape part of W^+
+        Jphi = physics.jacobian(phi, params.phi0)
+        aa = 4.0 * (1.0 - params.Theta) / params.kappa_c
+        dW = c["dW_plus"]
+        J_d_u = [V * sum(diag(aa * (1.0 - d) / Jphi * dW[:, 1 + 2 * a + bb]) @ cg[bb] for bb in range(2))
+                 for a in range(2)]
+        # and the shape part of the reference-frame gradient term: the damage equation is
+        # (2/kappa_c) dE/dd per cell, so its u-derivative is the transpose of d(dE_dgrad/du)/dd
+        dXd_dd = self._damage_gradient_force_jacobian()
+        J_d_u = [J_d_u[a] + (2.0 / params.kappa_c) * dXd_dd[a].T for a in range(2)]
+        # mu rows
+        J_mu_phi = -V * (Dv @ diag(Gmu * interior) @ Avg)
+        J_mu_mu = -V * (Dv @ diag(k_f * interior) @ Grad)
+        J_mu_v = V * (Dv @ Sfree)
+        pin = sp.csr_matrix(([1.0], ([0], [0])), shape=(1, N))
+        keep = sp.diags(np.r_[0.0, np.ones(N - 1)])
+        J_mu_phi, J_mu_mu, J_mu_v = keep @ J_mu_phi, keep @ J_mu_mu + pin.T @ pin, keep @ J_mu_v
+        # v rows: the force on each free face
+        Sf = Sfree.T
+        dX_dphi = [-sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 0]) for cc in range(2)) for bb in range(2)]
+        dX_dd = [-sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 5]) for cc in range(2)) for bb in range(2)]
+        dX_du = [[sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 1 + 2 * b2 + c2]) @ cg[c2]
+                      for cc in range(2) for c2 in range(2)) for b2 in range(2)] for bb in range(2)]
+        for bb in range(2):
+            dX_dd[bb] = dX_dd[bb] + dXd_dd[bb]
+        J_v_mup = Sf @ diag(phi_s_f) @ Dv.T * V
+        J_v_phi = -(Sf @ diag(Dv.T @ (V * mu_p)) @ Avg)
+        J_v_phi = J_v_phi + Sf @ sum(Rv[a].T @ sum(diag(dxi[a][bb]) @ dX_dphi[bb] for bb in range(2)) for a in range(2))
+        J_v_d = Sf @ sum(Rv[a].T @ sum(diag(dxi[a][bb]) @ dX_dd[bb] for bb in range(2)) for a in range(2))
+        J_v_u = [Sf @ sum(Rv[a].T @ (sum(diag(dxi[a][bb]) @ dX_du[bb][b2] for bb in range(2))
+                                    - diag(X[b2]) @ VG[a]) for a in range(2)) for b2 in range(2)]
+        J_v_mu = -(Sf @ Dv.T) * V
+        J_v_v = Sf @ self._S_damping @ Sfree
+        # u rows
+        J_u_u = [[V * ((wt / dt) * sp.identity(nV) + sum(diag(vv[a]) @ VG[a] for a in range(2)))
+                  if bb == b2 else Z(nV, nV) for b2 in range(2)] for bb in range(2)]
+        J_u_v = [V * ((-Rv[bb] + sum(diag(VG[a] @ u[bb]) @ Rv[a] for a in range(2))) @ Sfree) for bb in range(2)]
+        # -- the whole system ------------------------------------------------------------------------
+        nf = len(free)
+        Aphi = A[:N], A[N:2 * N], A[2 * N:]
+        row = lambda *blocks: sp.hstack(blocks, format="csr")
+        top = sp.vstack([row(Aphi[0] + row(J_phi_phi, Z(N, 2 * N)), Z(N, N), J_phi_v, Z(N, nV), Z(N, nV)),
+                         row(Aphi[1], Z(N, N), Z(N, nf), J_mup_u[0], J_mup_u[1]),
+                         row(Aphi[2], Z(N, N), Z(N, nf), J_d_u[0], J_d_u[1])], format="csr")
+        hand = sp.vstack([row(J_mu_phi, Z(N, N), Z(N, N), J_mu_mu, J_mu_v, Z(N, nV), Z(N, nV)),
+                          row(J_v_phi, J_v_mup, J_v_d, J_v_mu, J_v_v, J_v_u[0], J_v_u[1]),
+                          row(Z(nV, 4 * N), J_u_v[0], J_u_u[0][0], J_u_u[0][1]),
+                          row(Z(nV, 4 * N), J_u_v[1], J_u_u[1][0], J_u_u[1][1])], format="csr")
+        M = sp.vstack([top, hand]).tocsc()
+        x_star = np.concatenate([phi, mu_p, d, mu, v[free], u[0], u[1]])
+        add_cols = top - row(A, Z(3 * N, N + nf + 2 * nV))
+        rhs_top = b + add_cols @ x_star - np.concatenate([r_phi_add, np.zeros(2 * N)])
+        rhs_hand = hand @ x_star - np.concatenate([r_mu, r_v, r_u[0], r_u[1]])
+        sol = splu(M).solve(np.concatenate([rhs_top, rhs_hand]))
+        self.mu = sol[3 * N:4 * N]
+        vnew = np.zeros(nF)
+        vnew[free] = sol[4 * N:4 * N + nf]
+        self.v = vnew
+        self.u = np.stack([sol[4 * N + nf:4 * N + nf + nV], sol[4 * N + nf + nV:]])
+        self._last_system = (M, np.concatenate([rhs_top, rhs_hand]), x_star)
+        return sol[:3 * N]
+
+    def _damage_gradient_force_jacobian(self):
+        """d(dE_dgrad/du)/dd (2, nV x N)."""
+        g, params = self.grid, self.params
+        kl = params.kappa_c * params.L_d
+        N = g.ncells
+        if kl == 0.0:
+            return [sp.csr_matrix((g.nvertices, N))] * 2
+        Dd = g.gradient @ np.asarray(self.d.value)
+        cg = g.cell_gradient_of_vertices
+        w = 2.0 * kl * g.face_areas * g.face_distances * Dd * self.interior
+        return [-sum(cg[bb].T @ g.face_average.T @ sp.diags(w * self._db_nn[:, a, bb]) @ g.gradient for bb in range(2))
+                for a in range(2)]
+
+    # -- output and the energy law ----------------------------------------------------------------
+    def local_energy(self):
+        return self._cells_now()["e"]
+
+    def _cells_now(self):
+        return self.cell.evaluate(np.asarray(self.phi.value), self._G(), np.asarray(self.d.value))
+
+    def energy(self):
+        g, params = self.grid, self.params
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        local = float(np.sum(g.cell_volume * self._cells_now()["e"]))
+        grad = self.gradient_energy.energy({"phi": phi})
+        Gf = self._face_G(self._G())
+        xf = g.face_normal_axis == 0
+        b_nn = np.where(xf, shape_stretch(Gf, 0)[0], shape_stretch(Gf, 1)[0])
+        Dd = g.gradient @ d
+        dgrad = params.kappa_c * params.L_d * float(np.sum(g.face_areas * g.face_distances * b_nn * Dd**2 * self.interior))
+        return local + grad + dgrad
+
+    def dissipation(self):
+        """The Darcy dissipation, sum over interior faces of A d phi_f |grad mu|^2 (= A d |w|^2 /
+        phi_f), and the velocity-defect damping v . (eta V S^T S) v."""
+        g = self.grid
+        k_f = g.face_average @ np.asarray(self.phi.value)
+        Gmu = g.gradient @ self.mu
+        darcy = float(np.sum(g.face_areas * g.face_distances * k_f * Gmu**2 * self.interior))
+        return darcy + float(self.v @ (self._S_damping @ self.v))
+
+    def boundary_power(self):
+        """The work of the liquid driven through the sides: A Q0 (mu at x = 0 - mu at x = L),
+        summed over the boundary faces (the liquid enters and leaves at its potential)."""
+        g = self.grid
+        minus, plus = g.face_cells
+        bnd = g.boundary_faces & (g.face_normal_axis == 0)
+        I, _ = g.xface_Ij
+        left = bnd[:g.nxfaces] & (I == 0)
+        right = bnd[:g.nxfaces] & (I == g.nx)
+        A = g.face_areas[:g.nxfaces]
+        w = self.w_boundary[:g.nxfaces]
+        return float(np.sum((A * w * self.mu[plus[:g.nxfaces]])[left]) - np.sum((A * w * self.mu[minus[:g.nxfaces]])[right]))
+
+    def stresses(self):
+        """The effective stress (A.31) of every cell (N, 2, 2)."""
+        phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
+        F = deformation(physics.jacobian(phi, self.params.phi0), self._G())
+        g = physics.degradation(d, self.params.Theta)
+        return self.cell.law.cauchy(F, g)
+
+    def fields(self):
+        phi, d = np.array(self.phi.value), np.array(self.d.value)
+        s = self.stresses()
+        tr, det = s[:, 0, 0] + s[:, 1, 1], s[:, 0, 0] * s[:, 1, 1] - s[:, 0, 1] ** 2
+        half = np.sqrt(np.maximum(0.25 * tr**2 - det, 0.0))
+        avg = self.grid.cell_average_of_vertices
+        return {"phi": phi, "d": d, "sigma": s[:, 0, 0], "sigma_yy": s[:, 1, 1], "sigma_xy": s[:, 0, 1],
+                "sigma_1": 0.5 * tr + half, "sigma_2": 0.5 * tr - half,
+                "u_x": avg @ self.u[0], "u_y": avg @ self.u[1], "mu_l": self.mu.copy()}
+
+    def volume_mismatch(self):
+        """max |J_xi - J_phi| / J_phi over the cells: how far the reference map's volume has drifted
+        from the porosity's (zero in 1D and for y-invariant states)."""
+        Jphi = physics.jacobian(np.asarray(self.phi.value), self.params.phi0)
+        Jxi = 1.0 / np.linalg.det(self._G())
+        return float(np.max(np.abs(Jxi - Jphi) / Jphi))
+
+    def totals(self):
+        return {"solid": self.domain.integrate(1.0 - np.asarray(self.phi.value)), "volume_mismatch": self.volume_mismatch()}

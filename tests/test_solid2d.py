@@ -1,0 +1,234 @@
+"""The liquid-solid model in 2D (cavities.models.solid2d, docs/model-2d.md "The solid in 2D"):
+y-invariant runs are the 1D runs, the energy law, the conservation of the solid, the kinematic
+consistency of the displacement with the porosity, and the scene on a strip."""
+import json
+
+import numpy as np
+import pytest
+
+from cavities import domains, scenes
+from cavities.errors import InadmissibleState
+from cavities.models import LiquidSolid2DModel, LiquidSolidModel
+from cavities.parameters import ParameterError
+from cavities.stepper import Stepper, StepperOptions
+
+
+def _setup(**set_values):
+    sc, params, options, *_ = scenes.setup("liquid-solid", cells=16, set_values={"Gamma2": 1e-3, **set_values})
+    return params, options
+
+
+def _same_schedule(dt_max, tol=1e-11):
+    """dt0 = 1e-5 growing by 1.5 up to dt_max whatever the sweeps: two models that converge at
+    every step take the same steps."""
+    return StepperOptions(dt0=1e-5, dt_max=dt_max, grow=1.5, easy_sweeps=1000, hard_sweeps=1000, tol=tol,
+                          max_sweeps=30)
+
+
+def test_a_y_invariant_strip_is_the_1d_run():
+    """Through-flow compression (Fig 2.5's parameters, Gamma2 = 1e-3) on N x 3 cells of a strip
+    periodic in y and on N cells in 1D, the same steps: phi to the Newton tolerance, u_y to
+    round-off, the energy per unit width the 1D energy."""
+    params, options = _setup()
+    n, t_end = 24, 0.004
+    one = LiquidSolidModel(domains.Bounded1D(n), params, options, np.full(n, params.phi0))
+    s1 = Stepper(one, _same_schedule(2e-4))
+    s1.run(t_end)
+    strip = domains.Strip2D((n, 3))
+    two = LiquidSolid2DModel(strip, params, options, np.full(3 * n, params.phi0))
+    s2 = Stepper(two, _same_schedule(2e-4))
+    s2.run(t_end)
+    assert s1.stats.rejected == s2.stats.rejected == 0 and s1.stats.steps == s2.stats.steps
+    phi1 = np.asarray(one.phi.value)
+    phi2 = np.asarray(two.phi.value).reshape(3, n)
+    assert np.ptp(phi1) > 0.01  # the packing has compressed
+    assert np.max(np.abs(phi2 - phi1)) < 1e-10
+    assert np.max(np.abs(two.u[1])) < 1e-12
+    assert two.energy() / strip.width == pytest.approx(one.energy(), rel=1e-9)
+    # the x-displacement is the 1D one: u_x(x) = x - xi(x), xi the reference position of the solid
+    # at x, from the solid volume to the left of x
+    x_faces = np.arange(n + 1) / n
+    xi = np.concatenate([[0.0], np.cumsum((1.0 - phi1) / n)]) / (1.0 - params.phi0)
+    u_x = two.u[0].reshape(3, n + 1)
+    assert np.max(np.abs(u_x - (x_faces - xi))) < 1e-12 < 1e-4 < np.max(np.abs(x_faces - xi))
+
+
+def _closed_box(params, options, nx=12, ny=6):
+    """A strip holding a deformation consistent with its porosity (phi from det grad xi), no flow
+    through the sides (Q0 = 0)."""
+    strip = domains.Strip2D((nx, ny))
+    g, W = strip.staggered, strip.width
+    X, Y = g.vertex_positions.T
+    u = np.stack([0.02 * np.sin(np.pi * X) * (1 + 0.5 * np.cos(2 * np.pi * Y / W)),
+                  0.01 * np.sin(np.pi * X) * np.sin(2 * np.pi * Y / W)])
+    probe = LiquidSolid2DModel(strip, params, options, np.full(strip.ncells, params.phi0))
+    phi = 1.0 - (1.0 - params.phi0) * np.linalg.det(probe._G(u))
+    model = LiquidSolid2DModel(strip, params, options, phi)
+    model.set_state({"u": u})
+    return model
+
+
+@pytest.mark.parametrize("Q0", [0.0, 0.2])
+def test_energy_law_every_step(Q0):
+    """The discrete energy changes by -dt (dissipation - boundary power) to the time-discretisation
+    error: in a closed box it never rises, and the defect of the balance halves with dt (backward
+    Euler); the solid volume is conserved to round-off."""
+    params, options = _setup()
+    params = params.replace(Q0=Q0)
+    defects = []
+    for dt in (2e-5, 1e-5):
+        model = _closed_box(params, options)
+        solid0 = model.totals()["solid"]
+        st = Stepper(model, StepperOptions(dt0=dt, dt_max=dt, grow=1.0, hard_sweeps=1000, tol=1e-11, max_sweeps=30))
+        st.step()  # the first step sets the isochoric modes in equilibrium (no friction holds them)
+        worst = 0.0
+        for _ in range(int(round(1e-4 / dt))):
+            e0 = model.energy()
+            info = st.step()
+            change = model.energy() - e0
+            balance = -info.dt * (model.dissipation() - model.boundary_power())
+            if Q0 == 0.0:
+                assert change < 0.0
+            worst = max(worst, abs(change - balance) / abs(balance))
+        defects.append(worst)
+        assert model.totals()["solid"] == pytest.approx(solid0, abs=1e-14)
+        assert st.stats.rejected == 0
+    # measured 3.6e-3 and 1.8e-3 (Q0 = 0.2: the boundary power is 2.6 % of the balance, so a
+    # wrong boundary power would fail the first bound)
+    assert defects[0] < 0.01
+    assert defects[1] < 0.55 * defects[0]
+
+
+def test_displacement_and_porosity_volumes_agree_to_second_order():
+    """d J_xi/dt from the vertices' motion and d J_phi/dt from the faces' solid flux for the same
+    smooth face velocities: second order in h away from the walls (first order at them, where
+    the vertex velocity takes one face); docs/model-2d.md."""
+    params, options = _setup()
+    errors = []
+    for n in (16, 32, 64):
+        strip = domains.Strip2D((n, n // 2))
+        g, W, h = strip.staggered, strip.width, 1.0 / n
+        X, Y = g.vertex_positions.T
+        u = np.stack([0.02 * np.sin(np.pi * X) * (1 + 0.5 * np.cos(2 * np.pi * Y / W)),
+                      0.01 * np.sin(np.pi * X) * np.sin(2 * np.pi * Y / W)])
+        model = LiquidSolid2DModel(strip, params, options, np.full(strip.ncells, params.phi0))
+        phi = 1.0 - (1.0 - params.phi0) * np.linalg.det(model._G(u))
+        (I, j), (i, J) = g.xface_Ij, g.yface_iJ
+        v = np.concatenate([np.sin(np.pi * I * h) * np.cos(2 * np.pi * (j + 0.5) * h / W),
+                            np.sin(np.pi * (i + 0.5) * h) * np.sin(2 * np.pi * J * h / W)])
+        vv = [R @ v for R in model._Rv]
+        VG = g.vertex_gradient
+        dudt = np.stack([vv[b] - sum(vv[a] * (VG[a] @ u[b]) for a in range(2)) for b in range(2)])
+        eps = 1e-7
+        J_xi = lambda uu: 1.0 / np.linalg.det(model._G(uu))
+        dJ_xi = (J_xi(u + eps * dudt) - J_xi(u - eps * dudt)) / (2 * eps)
+        dphi_s = -(g.divergence @ ((1.0 - g.face_average @ phi) * v))
+        dJ_phi = -(1.0 - params.phi0) * dphi_s / (1.0 - phi) ** 2
+        ci, _ = g.cell_ij
+        errors.append(np.max(np.abs(dJ_xi - dJ_phi)[(ci > 1) & (ci < n - 2)]))
+    assert errors[0] / errors[1] > 3.5 and errors[1] / errors[2] > 3.5
+
+
+def test_an_inverted_cell_is_refused_with_its_place():
+    params, options = _setup()
+    strip = domains.Strip2D((12, 4))
+    model = LiquidSolid2DModel(strip, params, options, np.full(strip.ncells, params.phi0))
+    u = np.zeros_like(model.u)
+    X, _ = strip.staggered.vertex_positions.T
+    u[0] = np.where(np.isclose(X, 0.5), 0.2, 0.0)  # a vertex line pushed past its neighbours
+    model.set_state({"u": u})
+    with pytest.raises(InadmissibleState, match=r"inverts the cell at \(x, y\) = \(0\.4"):
+        model.check_admissible()
+
+
+def test_the_scene_runs_on_a_strip_and_writes_vectors_and_tensors(tmp_path):
+    """liquid-solid --cells 24x3: the displacement and the principal stresses with the fields, the
+    displacement and the stress as a vector and a tensor in XDMF."""
+    import meshio
+
+    from cavities import runner
+    out = tmp_path / "strip"
+    runner.run("liquid-solid", cells=(24, 3), t_end=0.01, out=str(out), fmt="xdmf", progress=False)
+    info = json.loads((out / "result.json").read_text())
+    assert info["status"] == "complete" and info["domain"]["kind"] == "strip-2d"
+    r = np.load(out / "result.npz")
+    for name in ("phi", "d", "u_x", "u_y", "sigma", "sigma_yy", "sigma_xy", "sigma_1", "sigma_2"):
+        assert r[name].shape == (2, 72)
+    assert np.all(r["sigma_1"] >= r["sigma_2"])
+    assert np.max(np.abs(r["u_y"])) < 1e-12 < np.max(np.abs(r["u_x"]))
+    with meshio.xdmf.TimeSeriesReader(str(out / "result.xdmf")) as reader:
+        reader.read_points_cells()
+        _, _, cell_data = reader.read_data(1)
+    assert cell_data["u"][0].shape == (72, 3) and cell_data["stress"][0].shape == (72, 9)
+    np.testing.assert_allclose(cell_data["u"][0][:, 0], r["u_x"][1], rtol=1e-6, atol=1e-12)
+
+
+def test_the_strip_refuses_a_refined_mesh():
+    with pytest.raises(ParameterError, match="refine_dx"):
+        scenes.get("liquid-solid").domain((24, 3), {"refine_dx": 0.01, "refine_x": 0.3})
+
+
+def _assembled(model, dt, x, monkeypatch):
+    """(M, R): the Newton matrix the model's sweep assembles at the unknowns x and the residual
+    there (R = M x - rhs), without solving."""
+    from cavities.models import solid2d
+    g, free = model.grid, model.free
+    n, nf, nv = g.ncells, len(free), g.nvertices
+    model.phi.setValue(x[:n])
+    model.mu_p.setValue(x[n:2 * n])
+    model.d.setValue(x[2 * n:3 * n])
+    model.mu = x[3 * n:4 * n].copy()
+    v = np.zeros(g.nfaces)
+    v[free] = x[4 * n:4 * n + nf]
+    model.v = v
+    model.u = np.stack([x[4 * n + nf:4 * n + nf + nv], x[4 * n + nf + nv:]])
+
+    class Unsolved:
+        def solve(self, rhs):
+            return x.copy()
+
+    monkeypatch.setattr(solid2d, "splu", lambda M: Unsolved())
+    model._dt = dt
+    model.update_coefficients()
+    model.equation.sweep(dt=dt, solver=model._solver)
+    M, rhs, x_star = model._last_system
+    np.testing.assert_array_equal(x_star, x)
+    return M, M @ x - rhs
+
+
+THETA_FD, KAPPA_FD = 0.5, 1e-2
+
+
+def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch):
+    """Where the split hardly matters (Theta = 1 - 1e-9: the energy has no kink to speak of) and for
+    a deformation that is not y-invariant, each block column of the assembled matrix equals a
+    central difference of the residual along a random direction of that unknown."""
+    params, options = _setup(Theta=THETA_FD, kappa_c=KAPPA_FD)
+    model = _closed_box(params.replace(Q0=0.2), options)
+    st = Stepper(model, StepperOptions(dt0=2e-5, dt_max=2e-5, grow=1.0, tol=1e-11, max_sweeps=30))
+    st.step()
+    dt = 2e-5
+    st._set_time_discretisation(dt)
+    model.update_old()
+    model.set_time(st.t + dt, dt)
+    model.sweep(dt, st.solver)  # an iterate that is not the solution
+    g = model.grid
+    n, nf, nv = g.ncells, len(model.free), g.nvertices
+    x0 = np.concatenate([np.asarray(model.phi.value), np.asarray(model.mu_p.value), np.asarray(model.d.value),
+                         model.mu, model.v[model.free], model.u[0], model.u[1]])
+    M, R0 = _assembled(model, dt, x0, monkeypatch)
+    assert np.max(np.abs(R0)) > 1e-8  # not converged: the check sees the whole linearisation
+    edges = np.cumsum([0, n, n, n, n, nf, nv, nv])
+    names = ("phi", "mu_p", "d", "mu", "v", "u_x", "u_y")
+    rng = np.random.default_rng(3)
+    for k, name in enumerate(names):
+        step = np.zeros_like(x0)
+        step[edges[k]:edges[k + 1]] = 1e-7 * rng.standard_normal(edges[k + 1] - edges[k])
+        fd = (_assembled(model, dt, x0 + step, monkeypatch)[1] - _assembled(model, dt, x0 - step, monkeypatch)[1]) / 2
+        newton = M @ step
+        for r, row in enumerate(names):  # each block of equations on its own scale
+            if (row, name) == ("d", "phi"):
+                continue  # lagged, as in 1D: the factor 1/J(phi) of the local damage terms (docs/model-2d.md)
+            rows = slice(edges[r], edges[r + 1])
+            np.testing.assert_allclose(newton[rows], fd[rows], rtol=0, atol=1e-4 * np.max(np.abs(fd[rows])) + 1e-18,
+                                       err_msg=f"d({row} equations)/d{name}")
