@@ -193,10 +193,31 @@ def write_xdmf(result, path):
         with meshio.xdmf.TimeSeriesWriter(os.path.basename(path)) as writer:
             writer.write_points_cells(points, cells)
             for i, t in enumerate(result.t):
-                writer.write_data(float(t), cell_data={k: _split(np.asarray(v[i])[order], cells)
-                                                       for k, v in result.fields.items()})
+                data = {k: np.asarray(v[i]) for k, v in result.fields.items()}
+                data.update(_xdmf_vectors_and_tensors(data))
+                writer.write_data(float(t), cell_data={k: _split(v[order], cells) for k, v in data.items()})
     finally:
         os.chdir(here)
+
+
+#: the vector and tensor fields written to XDMF (besides their components) from the components a
+#: run records: the displacement of the 2D solid (z = 0) and its in-plane effective stress
+#: (ParaView reads 3 components as a vector and 9 as a tensor; sigma_zz is not recorded and is
+#: written as 0)
+XDMF_VECTORS = {"u": ("u_x", "u_y")}
+XDMF_TENSORS = {"stress": ("sigma", "sigma_xy", "sigma_yy")}
+
+
+def _xdmf_vectors_and_tensors(data):
+    out = {}
+    for name, (x, y) in XDMF_VECTORS.items():
+        if x in data and y in data:
+            out[name] = np.column_stack([data[x], data[y], np.zeros_like(data[x])])
+    for name, (xx, xy, yy) in XDMF_TENSORS.items():
+        if xx in data and xy in data and yy in data:
+            z = np.zeros_like(data[xx])
+            out[name] = np.column_stack([data[xx], data[xy], z, data[xy], data[yy], z, z, z, z])
+    return out
 
 
 def _split(values, cells):

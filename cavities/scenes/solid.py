@@ -23,7 +23,21 @@ def _liquid_solid_params(params, options):
     return params
 
 
+def _liquid_solid_domain(cells, options):
+    """[0, 1] (refined on request) for N cells; the strip [0, 1] x [0, ny/nx], periodic in y, for
+    NXxNY (its y-invariant states are the 1D ones)."""
+    if np.ndim(cells) == 0:
+        return domains.Bounded1D(
+            cells, refine=None if options["refine_dx"] is None else (options["refine_x"], options["refine_dx"]))
+    if options["refine_dx"] is not None:
+        raise ParameterError(f"refine_dx = {options['refine_dx']!r} is not allowed on a 2D grid; allowed: None "
+                             "(a uniform strip)")
+    return domains.Strip2D(cells)
+
+
 def _build_liquid_solid(scene, domain, params, options):
+    if domain.mesh.dim == 2:
+        return models.LiquidSolid2DModel(domain, params, options, np.full(domain.ncells, params.phi0))
     return models.LiquidSolidModel(domain, params, options, np.full(domain.ncells, params.phi0))
 
 # -- spontaneous cavity formation: full model (2.36)-(2.45), (3.1)-(3.2) -------------
@@ -131,8 +145,7 @@ LIQUID_SOLID = Scene(
     description="through-flow compression of a saturated packing to steady state (Fig 2.5)",
     equations="(2.38), (2.48)-(2.49)",
     preset="fig2_5",
-    domain=lambda n, options: domains.Bounded1D(
-        n, refine=None if options["refine_dx"] is None else (options["refine_x"], options["refine_dx"])),
+    domain=_liquid_solid_domain, dims=(1, 2),
     options={"refine_dx": Option(None, Range(0.0, 0.1, open_lo=True),
                                  "cell width on [0, refine_x] (default: uniform mesh)"),
              "refine_x": Option(0.3, Range(0.0, 1.0, open_lo=True, open_hi=True),
