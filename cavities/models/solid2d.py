@@ -245,9 +245,42 @@ class LiquidSolid2DModel(Model):
                 out[a] -= cg[b].T @ (g.face_average.T @ (w * self._db_nn[:, a, b]))
         return out
 
+    def _operators(self):
+        """The constant matrices of the assembly, built once: ``Gmap`` (4N x 2nV) takes the
+        displacement (u_x then u_y) to -d(G_ab) in the order k = 2a + b (G = I - Gmap u), the
+        vertex-velocity blocks ``R`` (2nV x free faces) and their transpose, the divergence and
+        gradient products of the mu and v rows."""
+        if getattr(self, "_ops", None) is None:
+            g = self.grid
+            N, nV = g.ncells, g.nvertices
+            cg = g.cell_gradient_of_vertices
+            Z = sp.csr_matrix((N, nV))
+            Gmap = sp.bmat([[cg[0], Z], [cg[1], Z], [Z, cg[0]], [Z, cg[1]]], format="csr")
+            Sfree = sp.identity(g.nfaces, format="csr")[:, self.free]
+            R = sp.vstack([self._Rv[0] @ Sfree, self._Rv[1] @ Sfree], format="csr")
+            V = g.cell_volume
+            keep = sp.diags(np.r_[0.0, np.ones(N - 1)])
+            pin = sp.csr_matrix(([1.0], ([0], [0])), shape=(N, N))
+            self._ops = dict(Gmap=Gmap, GmapT=Gmap.T.tocsr(), Sfree=Sfree, R=R, RT=R.T.tocsr(),
+                             J_mu_v=(keep @ (V * (g.divergence @ Sfree))).tocsr(),
+                             J_v_mu=(-(Sfree.T @ g.divergence.T) * V).tocsr(),
+                             SfDvT=(Sfree.T @ g.divergence.T).tocsr(),
+                             J_v_v=(Sfree.T @ self._S_damping @ Sfree).tocsr(), keep=keep, pin=pin)
+        return self._ops
+
+    @staticmethod
+    def _cell_blocks(values, n_rows, n_cols, N):
+        """A (n_rows N x n_cols N) matrix of diagonal blocks, block (k, l) = diag(values[:, k, l])."""
+        k, l = np.meshgrid(np.arange(n_rows), np.arange(n_cols), indexing="ij")
+        c = np.arange(N)
+        rows = (k[..., None] * N + c).ravel()
+        cols = (l[..., None] * N + c).ravel()
+        vals = np.moveaxis(values, 0, -1).ravel()
+        return sp.csr_matrix((vals, (rows, cols)), shape=(n_rows * N, n_cols * N))
+
     def _solve_extended(self, A, x, b):
         """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
-        g = self.grid
+        g, ops = self.grid, self._operators()
         N, nF, nV = g.ncells, g.nfaces, g.nvertices
         V = g.cell_volume
         phi = np.asarray(self.phi.value)
@@ -257,94 +290,95 @@ class LiquidSolid2DModel(Model):
         c = self._cells
         hess = c["hess"]
         Dv, Grad, Avg = g.divergence, g.gradient, g.face_average
-        cg = g.cell_gradient_of_vertices
-        Rv = self._Rv
         VG = g.vertex_gradient
-        free = self.free
-        Sfree = sp.identity(nF, format="csr")[:, free]  # full faces <- free faces
+        free, Sfree, R, RT = self.free, ops["Sfree"], ops["R"], ops["RT"]
+        Gmap, GmapT = ops["Gmap"], ops["GmapT"]
+        diag = sp.diags
         phi_s_f = 1.0 - Avg @ phi
         k_f = Avg @ phi
         v, mu, u = self.v, self.mu, self.u
+        u_flat = np.concatenate([u[0], u[1]])
         Gmu = Grad @ mu
         interior = self.interior.astype(float)
-        diag = sp.diags
         # -- residuals at the iterate ---------------------------------------------------------
         w_full = -k_f * Gmu * interior + self.w_boundary
         r_phi_add = -V * (Dv @ (phi_s_f * v))
         r_mu = V * (Dv @ (v + w_full))
         r_mu[0] = mu[0]
-        X = self._X()
-        dxi = [[(1.0 if a == bb else 0.0) - VG[a] @ u[bb] for bb in range(2)] for a in range(2)]  # d_a xi_b
-        Y = [sum(X[bb] * dxi[a][bb] for bb in range(2)) for a in range(2)]
-        force = phi_s_f * (Dv.T @ (V * mu_p)) + sum(Rv[a].T @ Y[a] for a in range(2)) - Dv.T @ (V * mu)
-        force = force + self._S_damping @ v
+        X = self._X()                                           # (2, nV)
+        # d_a xi_b at the vertices, as (2nV x 2nV) blocks [a][b] of diagonals
+        grad_u = [[VG[a] @ u[bb] for bb in range(2)] for a in range(2)]
+        dxi = [[(1.0 if a == bb else 0.0) - grad_u[a][bb] for bb in range(2)] for a in range(2)]
+        DXI = sp.bmat([[diag(dxi[a][bb]) for bb in range(2)] for a in range(2)], format="csr")
+        Y = DXI @ np.concatenate([X[0], X[1]])
+        force = phi_s_f * (Dv.T @ (V * mu_p)) + Sfree @ (RT @ Y) - Dv.T @ (V * mu) + self._S_damping @ v
         r_v = force[free]
-        vv = [Rv[a] @ v for a in range(2)]
-        wt = self._time_weight.value
-        wt = float(np.asarray(wt).ravel()[0])
+        vv = R @ v[free]                                        # vertex velocities (2nV)
+        vv2 = (vv[:nV], vv[nV:])
+        wt = float(np.asarray(self._time_weight.value).ravel()[0])
         dt = self._dt
-        r_u = [V * (wt * (u[bb] - self.u_old[bb]) / dt - self._u_history[bb] - vv[bb]
-                    + sum(vv[a] * (VG[a] @ u[bb]) for a in range(2))) for bb in range(2)]
+        history = np.concatenate([self._u_history[0], self._u_history[1]])
+        u_old = np.concatenate([self.u_old[0], self.u_old[1]])
+        advect = np.concatenate([sum(vv2[a] * grad_u[a][bb] for a in range(2)) for bb in range(2)])
+        r_u = V * (wt * (u_flat - u_old) / dt - history - vv + advect)
         # -- Jacobian blocks --------------------------------------------------------------------
         Z = lambda m, n: sp.csr_matrix((m, n))
+        nf = len(free)
         # phi rows (FiPy's): couplings to phi (through phi_s,f) and v
         J_phi_phi = V * (Dv @ diag(v) @ Avg)
         J_phi_v = -V * (Dv @ diag(phi_s_f) @ Sfree)
-        # mu_p rows: d(-V h)/du, h = de/dphi
-        J_mup_u = [V * sum(diag(hess[:, 0, 1 + 2 * a + bb]) @ cg[bb] for bb in range(2)) for a in range(2)]
-        # d rows: the shape part of W^+
+        # mu_p rows: d(V h)/du, h = de/dphi (FiPy's sign), through G = I - Gmap u
+        J_mup_u = self._cell_blocks(V * hess[:, None, 0, 1:5], 1, 4, N) @ Gmap
+        # d rows: the shape part of W^+ and of the reference-frame gradient term: the damage
+        # equation is (2/kappa_c) dE/dd per cell, so its u-derivative is the transpose of
+        # d(dE_dgrad/du)/dd
         Jphi = physics.jacobian(phi, params.phi0)
         aa = 4.0 * (1.0 - params.Theta) / params.kappa_c
         dW = c["dW_plus"]
-        J_d_u = [V * sum(diag(aa * (1.0 - d) / Jphi * dW[:, 1 + 2 * a + bb]) @ cg[bb] for bb in range(2))
-                 for a in range(2)]
-        # and the shape part of the reference-frame gradient term: the damage equation is
-        # (2/kappa_c) dE/dd per cell, so its u-derivative is the transpose of d(dE_dgrad/du)/dd
+        J_d_u = self._cell_blocks((V * aa * (1.0 - d) / Jphi)[:, None, None] * dW[:, None, 1:5], 1, 4, N) @ Gmap
         dXd_dd = self._damage_gradient_force_jacobian()
-        J_d_u = [J_d_u[a] + (2.0 / params.kappa_c) * dXd_dd[a].T for a in range(2)]
+        J_d_u = J_d_u + (2.0 / params.kappa_c) * sp.hstack([dXd_dd[0].T, dXd_dd[1].T])
         # mu rows
-        J_mu_phi = -V * (Dv @ diag(Gmu * interior) @ Avg)
-        J_mu_mu = -V * (Dv @ diag(k_f * interior) @ Grad)
-        J_mu_v = V * (Dv @ Sfree)
-        pin = sp.csr_matrix(([1.0], ([0], [0])), shape=(1, N))
-        keep = sp.diags(np.r_[0.0, np.ones(N - 1)])
-        J_mu_phi, J_mu_mu, J_mu_v = keep @ J_mu_phi, keep @ J_mu_mu + pin.T @ pin, keep @ J_mu_v
-        # v rows: the force on each free face
-        Sf = Sfree.T
-        dX_dphi = [-sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 0]) for cc in range(2)) for bb in range(2)]
-        dX_dd = [-sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 5]) for cc in range(2)) for bb in range(2)]
-        dX_du = [[sum(cg[cc].T @ diag(V * hess[:, 1 + 2 * bb + cc, 1 + 2 * b2 + c2]) @ cg[c2]
-                      for cc in range(2) for c2 in range(2)) for b2 in range(2)] for bb in range(2)]
-        for bb in range(2):
-            dX_dd[bb] = dX_dd[bb] + dXd_dd[bb]
-        J_v_mup = Sf @ diag(phi_s_f) @ Dv.T * V
-        J_v_phi = -(Sf @ diag(Dv.T @ (V * mu_p)) @ Avg)
-        J_v_phi = J_v_phi + Sf @ sum(Rv[a].T @ sum(diag(dxi[a][bb]) @ dX_dphi[bb] for bb in range(2)) for a in range(2))
-        J_v_d = Sf @ sum(Rv[a].T @ sum(diag(dxi[a][bb]) @ dX_dd[bb] for bb in range(2)) for a in range(2))
-        J_v_u = [Sf @ sum(Rv[a].T @ (sum(diag(dxi[a][bb]) @ dX_du[bb][b2] for bb in range(2))
-                                    - diag(X[b2]) @ VG[a]) for a in range(2)) for b2 in range(2)]
-        J_v_mu = -(Sf @ Dv.T) * V
-        J_v_v = Sf @ self._S_damping @ Sfree
-        # u rows
-        J_u_u = [[V * ((wt / dt) * sp.identity(nV) + sum(diag(vv[a]) @ VG[a] for a in range(2)))
-                  if bb == b2 else Z(nV, nV) for b2 in range(2)] for bb in range(2)]
-        J_u_v = [V * ((-Rv[bb] + sum(diag(VG[a] @ u[bb]) @ Rv[a] for a in range(2))) @ Sfree) for bb in range(2)]
+        keep, pin = ops["keep"], ops["pin"]
+        J_mu_phi = keep @ (-V * (Dv @ diag(Gmu * interior) @ Avg))
+        J_mu_mu = keep @ (-V * (Dv @ diag(k_f * interior) @ Grad)) + pin
+        J_mu_v = ops["J_mu_v"]
+        # v rows: the force on each free face; X = -Gmap^T (V de/dG)
+        H_GG = self._cell_blocks(V * hess[:, 1:5, 1:5], 4, 4, N)
+        dX_du = (GmapT @ H_GG @ Gmap).tocsr()                  # (2nV x 2nV)
+        dX_dphi = -(GmapT @ self._cell_blocks(V * hess[:, 1:5, None, 0], 4, 1, N))
+        dX_dd = -(GmapT @ self._cell_blocks(V * hess[:, 1:5, None, 5], 4, 1, N))
+        dX_dd = dX_dd + sp.vstack(dXd_dd)
+        J_v_mup = (Sfree.T @ diag(phi_s_f) @ Dv.T) * V
+        J_v_phi = -(Sfree.T @ diag(Dv.T @ (V * mu_p)) @ Avg) + RT @ (DXI @ dX_dphi)
+        J_v_d = RT @ (DXI @ dX_dd)
+        # d(d_a xi_b)/du_b2 = -delta_b,b2 VG[a]: the rows a, columns b2 of -diag(X_b2) VG[a]
+        XVG = sp.bmat([[-(diag(X[b2]) @ VG[a]) for b2 in range(2)] for a in range(2)], format="csr")
+        J_v_u = RT @ (DXI @ dX_du + XVG)
+        J_v_mu = ops["J_v_mu"]
+        J_v_v = ops["J_v_v"]
+        # u rows: V [wt/dt u - R v + (R v . grad) u]
+        adv = sp.bmat([[diag(vv2[0]) @ VG[0] + diag(vv2[1]) @ VG[1], None],
+                       [None, diag(vv2[0]) @ VG[0] + diag(vv2[1]) @ VG[1]]], format="csr")
+        J_u_u = V * ((wt / dt) * sp.identity(2 * nV, format="csr") + adv)
+        # d/dv of -R v + (R v . grad) u: rows bb, through the vertex velocity component a
+        GU = sp.bmat([[diag(grad_u[0][0]), diag(grad_u[1][0])], [diag(grad_u[0][1]), diag(grad_u[1][1])]],
+                     format="csr")
+        J_u_v = V * ((GU - sp.identity(2 * nV, format="csr")) @ R)
         # -- the whole system ------------------------------------------------------------------------
-        nf = len(free)
         Aphi = A[:N], A[N:2 * N], A[2 * N:]
         row = lambda *blocks: sp.hstack(blocks, format="csr")
-        top = sp.vstack([row(Aphi[0] + row(J_phi_phi, Z(N, 2 * N)), Z(N, N), J_phi_v, Z(N, nV), Z(N, nV)),
-                         row(Aphi[1], Z(N, N), Z(N, nf), J_mup_u[0], J_mup_u[1]),
-                         row(Aphi[2], Z(N, N), Z(N, nf), J_d_u[0], J_d_u[1])], format="csr")
-        hand = sp.vstack([row(J_mu_phi, Z(N, N), Z(N, N), J_mu_mu, J_mu_v, Z(N, nV), Z(N, nV)),
-                          row(J_v_phi, J_v_mup, J_v_d, J_v_mu, J_v_v, J_v_u[0], J_v_u[1]),
-                          row(Z(nV, 4 * N), J_u_v[0], J_u_u[0][0], J_u_u[0][1]),
-                          row(Z(nV, 4 * N), J_u_v[1], J_u_u[1][0], J_u_u[1][1])], format="csr")
+        top = sp.vstack([row(Aphi[0] + row(J_phi_phi, Z(N, 2 * N)), Z(N, N), J_phi_v, Z(N, 2 * nV)),
+                         row(Aphi[1], Z(N, N), Z(N, nf), J_mup_u),
+                         row(Aphi[2], Z(N, N), Z(N, nf), J_d_u)], format="csr")
+        hand = sp.vstack([row(J_mu_phi, Z(N, N), Z(N, N), J_mu_mu, J_mu_v, Z(N, 2 * nV)),
+                          row(J_v_phi, J_v_mup, J_v_d, J_v_mu, J_v_v, J_v_u),
+                          row(Z(2 * nV, 4 * N), J_u_v, J_u_u)], format="csr")
         M = sp.vstack([top, hand]).tocsc()
-        x_star = np.concatenate([phi, mu_p, d, mu, v[free], u[0], u[1]])
+        x_star = np.concatenate([phi, mu_p, d, mu, v[free], u_flat])
         add_cols = top - row(A, Z(3 * N, N + nf + 2 * nV))
         rhs_top = b + add_cols @ x_star - np.concatenate([r_phi_add, np.zeros(2 * N)])
-        rhs_hand = hand @ x_star - np.concatenate([r_mu, r_v, r_u[0], r_u[1]])
+        rhs_hand = hand @ x_star - np.concatenate([r_mu, r_v, r_u])
         sol = splu(M).solve(np.concatenate([rhs_top, rhs_hand]))
         self.mu = sol[3 * N:4 * N]
         vnew = np.zeros(nF)
