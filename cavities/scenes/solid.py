@@ -155,6 +155,9 @@ LIQUID_SOLID = Scene(
              "mixing": Option(0.0, Range(0.0, 1.0),
                               "weight of the mixing potential Pi_l in (2.49): 1 as printed, 0 for "
                               "the sharp-interface comparison (docs/thesis-errata.md)"),
+             "stabilisation": Option(1.0, Range(0.0, math.inf),
+                                     "2D strip only: friction on the face velocities that the vertices cannot "
+                                     "see (docs/model-2d.md, 'The solid in 2D')"),
              **STEP_OPTIONS},
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),

@@ -1,0 +1,68 @@
+"""The 2D liquid-solid model against the 1D one it reduces to (docs/model-2d.md, "The solid in 2D"):
+Fig 2.5's through-flow compression on N cells (1D) and on an N x 3 strip periodic in y (2D).
+
+    python benchmarks/solid_2d.py [--sizes 40 200 500] [--t-same 0.01] [--t-scene 2] [--scene-size 100]
+
+Table 1, "same steps": both models on one schedule (dt0 = 1e-5 growing by 1.5 to 2e-4 whatever the
+sweeps, tol 1e-11) to --t-same, Gamma2 = 1e-4: wall times side by side, the largest difference in
+phi, and the largest |u_y|.  Table 2, "scene settings": `cavities run liquid-solid` with its own
+step control (adaptive, tol 1e-6) to --t-scene, 1D against the strip: wall time, steps, rejected
+steps.  Wall times on one core of this machine; the two runs of a row take turns."""
+import argparse
+import time
+
+import numpy as np
+
+from cavities import domains, fipy_fast, scenes
+from cavities.models import LiquidSolid2DModel, LiquidSolidModel
+from cavities.stepper import Stepper, StepperOptions
+
+
+def _pair(n, t_end, options_for, **set_values):
+    sc, params, options, *_ = scenes.setup("liquid-solid", cells=n, set_values=set_values)
+    out = {}
+    for name, domain, model_class in (("1D", domains.Bounded1D(n), LiquidSolidModel),
+                                      ("2D", domains.Strip2D((n, 3)), LiquidSolid2DModel)):
+        model = model_class(domain, params, options, np.full(domain.ncells, params.phi0))
+        stepper = Stepper(model, options_for(sc, options))
+        t0 = time.perf_counter()
+        stepper.run(t_end)
+        out[name] = dict(model=model, stats=stepper.stats, wall=time.perf_counter() - t0)
+    return out
+
+
+def same_steps(sizes, t_end):
+    schedule = lambda sc, o: StepperOptions(dt0=1e-5, dt_max=2e-4, grow=1.5, easy_sweeps=1000, hard_sweeps=1000,
+                                            tol=1e-11, max_sweeps=30)
+    print(f"same steps to t = {t_end:g} (Gamma2 = 1e-4, tol 1e-11)")
+    print("| N | 1D s | N x 3 s | ratio | steps (1D, 2D) | rejected (1D, 2D) | max abs phi diff | max abs u_y |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n in sizes:
+        r = _pair(n, t_end, schedule)
+        one, two = r["1D"]["model"], r["2D"]["model"]
+        diff = np.max(np.abs(np.asarray(two.phi.value).reshape(3, n) - np.asarray(one.phi.value)))
+        print(f"| {n} | {r['1D']['wall']:.2f} | {r['2D']['wall']:.2f} | {r['2D']['wall'] / r['1D']['wall']:.1f} | "
+              f"{r['1D']['stats'].steps}, {r['2D']['stats'].steps} | {r['1D']['stats'].rejected}, "
+              f"{r['2D']['stats'].rejected} | {diff:.1e} | {np.max(np.abs(two.u[1])):.1e} |")
+
+
+def scene_settings(n, t_end):
+    print(f"\nscene settings to t = {t_end:g} (liquid-solid's adaptive steps, tol 1e-6)")
+    print("| cells | wall s | steps | rejected | sweeps |")
+    print("|---|---|---|---|---|")
+    r = _pair(n, t_end, lambda sc, o: sc.stepper_options(o))
+    for name, cells in (("1D", f"{n}"), ("2D", f"{n}x3")):
+        s = r[name]["stats"]
+        print(f"| {cells} | {r[name]['wall']:.1f} | {s.steps} | {s.rejected} | {s.sweeps} |")
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[40, 200, 500])
+    ap.add_argument("--t-same", type=float, default=0.01)
+    ap.add_argument("--t-scene", type=float, default=2.0)
+    ap.add_argument("--scene-size", type=int, default=100)
+    args = ap.parse_args()
+    fipy_fast.from_environment()  # as the runner does: FiPy's faster builds (CAVITIES_FIPY=stock for FiPy's own)
+    same_steps(args.sizes, args.t_same)
+    scene_settings(args.scene_size, args.t_scene)
