@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from cavities import domains, scenes
+from cavities import domains, physics, scenes
 from cavities.errors import InadmissibleState
 from cavities.models import LiquidSolid2DModel, LiquidSolidModel
 from cavities.parameters import ParameterError
@@ -25,20 +25,40 @@ def _same_schedule(dt_max, tol=1e-11):
                           max_sweeps=30)
 
 
+def _y_invariant_against_1d(n, t_end, tol=1e-11, **set_values):
+    """The 1D model on n cells and the 2D model on an n x 3 strip, on one schedule, from the
+    uniform packing: (params, 1D model, strip, 2D model)."""
+    params, options = _setup(**set_values)
+    one = LiquidSolidModel(domains.Bounded1D(n), params, options, np.full(n, params.phi0))
+    s1 = Stepper(one, _same_schedule(2e-4, tol))
+    s1.run(t_end)
+    strip = domains.Strip2D((n, 3))
+    two = LiquidSolid2DModel(strip, params, options, np.full(3 * n, params.phi0))
+    s2 = Stepper(two, _same_schedule(2e-4, tol))
+    s2.run(t_end)
+    assert s1.stats.rejected == s2.stats.rejected == 0 and s1.stats.steps == s2.stats.steps
+    return params, one, strip, two
+
+
+@pytest.mark.slow
+def test_fig2_5_on_a_y_invariant_strip_is_the_1d_run():
+    """Fig 2.5's case itself (Gamma2 = 1e-4, L_d = 1e-5) at 200 cells to t = 0.05 with the sweep
+    tolerance 1e-9 (at 1e-11 the strip's Newton stalls in 5 of 260 steps at the split's switch,
+    docs/model-2d.md): phi to 1e-8, u_y to round-off."""
+    params, one, strip, two = _y_invariant_against_1d(200, 0.05, tol=1e-9, Gamma2=1e-4)
+    phi1 = np.asarray(one.phi.value)
+    assert np.ptp(phi1) > 0.05
+    assert np.max(np.abs(np.asarray(two.phi.value).reshape(3, 200) - phi1)) < 1e-8
+    assert np.max(np.abs(two.u[1])) < 1e-9
+    assert two.energy() / strip.width == pytest.approx(one.energy(), rel=1e-8)
+
+
 def test_a_y_invariant_strip_is_the_1d_run():
     """Through-flow compression (Fig 2.5's parameters, Gamma2 = 1e-3) on N x 3 cells of a strip
     periodic in y and on N cells in 1D, the same steps: phi to the Newton tolerance, u_y to
     round-off, the energy per unit width the 1D energy."""
-    params, options = _setup()
     n, t_end = 24, 0.004
-    one = LiquidSolidModel(domains.Bounded1D(n), params, options, np.full(n, params.phi0))
-    s1 = Stepper(one, _same_schedule(2e-4))
-    s1.run(t_end)
-    strip = domains.Strip2D((n, 3))
-    two = LiquidSolid2DModel(strip, params, options, np.full(3 * n, params.phi0))
-    s2 = Stepper(two, _same_schedule(2e-4))
-    s2.run(t_end)
-    assert s1.stats.rejected == s2.stats.rejected == 0 and s1.stats.steps == s2.stats.steps
+    params, one, strip, two = _y_invariant_against_1d(n, t_end)
     phi1 = np.asarray(one.phi.value)
     phi2 = np.asarray(two.phi.value).reshape(3, n)
     assert np.ptp(phi1) > 0.01  # the packing has compressed
@@ -232,3 +252,45 @@ def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch):
             rows = slice(edges[r], edges[r + 1])
             np.testing.assert_allclose(newton[rows], fd[rows], rtol=0, atol=1e-4 * np.max(np.abs(fd[rows])) + 1e-18,
                                        err_msg=f"d({row} equations)/d{name}")
+
+
+@pytest.mark.parametrize("eps, gamma", [(0.1, 0.0), (-0.15, 0.0), (0.0, 0.2), (0.08, -0.12)])
+def test_a_homogeneous_deformation_is_in_equilibrium_with_the_neo_hookean_stress(eps, gamma, monkeypatch):
+    """u = (eps x, gamma x) (uniaxial stretch or compression, simple shear, both; periodic in y)
+    with the porosity of its volume change and d = 0: every cell carries the closed-form stress
+    (A.31) of F = G^-1, and the force on every face away from the walls' vertices vanishes."""
+    params, options = _setup()
+    strip = domains.Strip2D((10, 4))
+    g = strip.staggered
+    X, _ = g.vertex_positions.T
+    u = np.stack([eps * X, gamma * X])
+    G = np.array([[1.0 - eps, 0.0], [-gamma, 1.0]])
+    phi = np.full(strip.ncells, 1.0 - (1.0 - params.phi0) * np.linalg.det(G))
+    model = LiquidSolid2DModel(strip, params, options, phi, d_init=np.zeros(strip.ncells))
+    model.set_state({"u": u})
+    F = np.linalg.inv(G)
+    law = physics.NeoHookean.skeleton(params)
+    J = np.linalg.det(F)
+    # (A.31) for d = 0: sigma' = [G (B - I) + Lambda log J I] / J, B = F F^T, plane strain
+    closed = (law.G * (F @ F.T - np.eye(2)) + law.Lambda * np.log(J) * np.eye(2)) / J
+    np.testing.assert_allclose(model.stresses(), np.broadcast_to(closed, (strip.ncells, 2, 2)), atol=1e-12)
+    # mu_p at its value for this state, no flow: the residual of the force balance
+    model._update_cells()
+    model.mu_p.setValue(model._cells["grad"][:, 0] + 0.0)
+    n, free = g.ncells, model.free
+    x = np.concatenate([phi, np.asarray(model.mu_p.value), np.zeros(n), np.zeros(n), np.zeros(len(free)), u[0], u[1]])
+    model.update_old()
+    _, R = _assembled(model, 1e-3, x, monkeypatch)
+    r_v = R[4 * n:4 * n + len(free)]
+    ends = g.vertex_face_neighbours
+    I = g.vertex_IJ[0]
+    inner = [(0 < I[ends[0][f]] < g.nx) and (0 < I[ends[1][f]] < g.nx) for f in free]
+    # faces whose vertices' neighbours are all inside (the vertex force is a sum over 4 cells)
+    far = np.array(inner) & np.array([min(I[ends[0][f]], I[ends[1][f]]) > 1 and
+                                      max(I[ends[0][f]], I[ends[1][f]]) < g.nx - 1 for f in free])
+    assert far.sum() > 20
+    assert np.max(np.abs(r_v[far])) < 1e-13
+    # the stress is not zero: the elastic force is that of the walls' vertices (their traction)
+    Xf = model._X()
+    wall = (I == 0) | (I == g.nx)
+    assert np.max(np.abs(Xf[:, wall])) > 1e-3 and np.max(np.abs(Xf[:, (I > 1) & (I < g.nx - 1)])) < 1e-13
