@@ -73,39 +73,6 @@ def test_the_deformation_has_the_porosity_s_volume_and_the_reference_map_s_shape
         np.testing.assert_allclose(d2F[:, :, m], (dup - ddn) / (2 * h), rtol=1e-5, atol=1e-7)
 
 
-
-def test_a_uniaxial_shape_keeps_its_transverse_stretch_whatever_the_volume_mismatch():
-    """G = diag(1/J_xi, 1) with J = r J_xi, r != 1 (a y-invariant Newton iterate): F = diag(J, 1)
-    up to a transverse stretch of order (r - 1)/(k log J)^2, so that the split's switch at a
-    transverse stretch of 1 does not see the mismatch (it did with the isotropic correction,
-    sqrt(r)); F is objective, and its derivatives are finite and right at the undeformed state."""
-    J_xi = np.array([90.0, 3.0, 0.5])
-    r = np.array([1.01, 0.98, 1.02])
-    G = np.zeros((3, 2, 2))
-    G[:, 0, 0], G[:, 1, 1] = 1.0 / J_xi, 1.0
-    F = deformation(r * J_xi, G)
-    assert np.max(np.abs(F[:, 1, 1] - 1.0)) < 1e-6      # isotropic: |sqrt(r) - 1| ~ 1e-2
-    np.testing.assert_allclose(np.linalg.det(F), r * J_xi, rtol=1e-12)
-    np.testing.assert_allclose(F[:, 0, 1], 0.0, atol=1e-15)
-    rng = np.random.default_rng(4)
-    Gr = np.eye(2) + 0.2 * rng.standard_normal((10, 2, 2))
-    Jr = np.exp(rng.uniform(-0.3, 0.3, 10))
-    a = 0.9
-    R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    np.testing.assert_allclose(deformation(Jr, Gr @ R.T), R @ deformation(Jr, Gr), atol=1e-13)
-    # at C = I (the initial state of every run) the weights' gap vanishes
-    J0, G0 = np.array([1.0, 1.02]), np.stack([np.eye(2), np.eye(2)])
-    F0, dF, d2F = deformation_derivatives(J0, G0)
-    assert np.all(np.isfinite(dF)) and np.all(np.isfinite(d2F))
-    h = 1e-6
-    y = np.concatenate([J0[:, None], G0.reshape(2, 4)], axis=1)
-    for m in range(5):
-        e = np.zeros(5)
-        e[m] = h
-        up = deformation(y[:, 0] + e[0], (y[:, 1:] + e[1:]).reshape(-1, 2, 2))
-        dn = deformation(y[:, 0] - e[0], (y[:, 1:] - e[1:]).reshape(-1, 2, 2))
-        np.testing.assert_allclose(dF[:, m], (up - dn) / (2 * h), rtol=1e-6, atol=1e-8)
-
 def _cells(n=24, seed=1):
     rng = np.random.default_rng(seed)
     phi = rng.uniform(0.25, 0.8, n)

@@ -290,5 +290,7 @@ def test_a_homogeneous_deformation_is_in_equilibrium_with_the_neo_hookean_stress
                                       max(I[ends[0][f]], I[ends[1][f]]) < g.nx - 1 for f in free])
     assert far.sum() > 20
     assert np.max(np.abs(r_v[far])) < 1e-13
-    # and no elastic force on the vertices inside (the walls' vertices carry the traction)
-    assert np.max(np.abs(model._X()[:, (I > 1) & (I < g.nx - 1)])) < 1e-13
+    # the stress is not zero: the elastic force is that of the walls' vertices (their traction)
+    Xf = model._X()
+    wall = (I == 0) | (I == g.nx)
+    assert np.max(np.abs(Xf[:, wall])) > 1e-3 and np.max(np.abs(Xf[:, (I > 1) & (I < g.nx - 1)])) < 1e-13

@@ -2,11 +2,10 @@
 the volume change is the porosity's, J = (1 - phi0)/(1 - phi) (2.44), conserved by the transport,
 and the shape is the reference map's, G = grad xi (xi = x - u_s the solid's reference position):
 
-    F = G^-1 r^P,   r = J det G,     det F = J,     F = G^-1 when det G = 1/J
+    F = sqrt(J / det G) adj(G),     det F = J,     F = G^-1 when det G = 1/J,
 
-(:func:`deformation`: the volume mismatch r put along the most deformed direction), so the
-deformation gradient (2.2) is recovered wherever the two descriptions agree (they do exactly in
-1D and for a y-invariant state, and the model reports where they drift apart).  With the split
+so the deformation gradient (2.2) is recovered wherever the two descriptions agree (they do exactly
+in 1D and for a y-invariant state, and the model reports where they drift apart).  With the split
 law (:class:`cavities.physics.NeoHookean`) and the degradation g(d) of (2.22b),
 
     e(phi, G, d) = [g(d) W^+(F) + W^-(F) + kappa_c d^2/4] / J + m psi_mix(0, phi),
@@ -20,7 +19,13 @@ from __future__ import annotations
 import numpy as np
 
 from .. import physics
-from . import hyperdual as hd
+
+#: d adj(G)/dG and d cof(G)/dG of a 2x2 G (both linear in G): adj = [[G11, -G01], [-G10, G00]],
+#: cof = adj^T = d det G/dG
+_ADJ = np.zeros((2, 2, 2, 2))
+_ADJ[0, 0, 1, 1], _ADJ[0, 1, 0, 1], _ADJ[1, 0, 1, 0], _ADJ[1, 1, 0, 0] = 1.0, -1.0, -1.0, 1.0
+_COF = np.transpose(_ADJ, (1, 0, 2, 3))
+
 
 def adjugate(G):
     out = np.empty_like(G)
@@ -29,74 +34,40 @@ def adjugate(G):
     return out
 
 
-#: k of the volume correction's weights in :func:`deformation`: the correction is isotropic while
-#: k |log det C| (x1 - x2)/(x1 + x2) is well below 1 and along the most deformed direction above
-VOLUME_CORRECTION_SHARPNESS = 100.0
-
-
-def _deformation_components(J, G00, G01, G10, G11):
-    """F = G^-1 r^P of :func:`deformation`, component by component, in any arithmetic that has
-    +, *, / and the functions of :mod:`.hyperdual` (numpy arrays or hyper-dual numbers)."""
-    k = VOLUME_CORRECTION_SHARPNESS
-    det = G00 * G11 - G01 * G10
-    A00, A01, A10, A11 = G11 / det, -1.0 * G01 / det, -1.0 * G10 / det, G00 / det   # G^-1
-    C00, C01, C11 = A00 * A00 + A10 * A10, A00 * A01 + A10 * A11, A01 * A01 + A11 * A11
-    r = J * det                                  # J / J_xi
-    D00 = 0.5 * (C00 - C11)                      # dev C = [[D00, C01], [C01, -D00]]
-    s = 4.0 * (D00 * D00 + C01 * C01)            # (x1 - x2)^2, the squared eigenvalue gap of C
-    # P = I/2 + psi dev C: the weight 1/2 + psi (x_a - x_b)/2 on C's eigenvector a, with
-    # psi (x1 - x2) = z / sqrt(1 + z^2), z = k log(det C) (x1 - x2)/tr C: the weights are 1/2 where
-    # the stretches meet or the volume is kept, and tend to 1 on the stretch farther from 1
-    a = -2.0 * k * hd.log(det) / (C00 + C11)     # k log(det C) / tr C
-    psi = a / hd.sqrt(1.0 + a * a * s)
-    lr = hd.log(r)
-    w = 0.25 * lr * lr * psi * psi * s           # q^2, r^P = sqrt(r) [cosh q I + (sinh q / q) lr psi dev C]
-    cosh_q = hd.even(w, [1.0, 1 / 2, 1 / 24, 1 / 720, 1 / 40320], lambda x: hd.cosh(hd.sqrt(x)), 1e-4)
-    sinhc_q = hd.even(w, [1.0, 1 / 6, 1 / 120, 1 / 5040, 1 / 362880],
-                      lambda x: hd.sinh(hd.sqrt(x)) / hd.sqrt(x), 1e-4)
-    root = hd.sqrt(r)
-    c = sinhc_q * lr * psi
-    Q00, Q01, Q11 = root * (cosh_q + c * D00), root * (c * C01), root * (cosh_q - c * D00)
-    return [A00 * Q00 + A01 * Q01, A00 * Q01 + A01 * Q11, A10 * Q00 + A11 * Q01, A10 * Q01 + A11 * Q11]
-
-
-def _as_hyperdual_free(function):
-    """Evaluate a component function on plain arrays (hyper-duals with zero parts)."""
-    def value(*args):
-        out = function(*(hd.HyperDual(np.asarray(a, float)) for a in args))
-        return [o.a for o in out]
-    return value
-
-
 def deformation(J, G):
-    """The deformation gradient of a cell with volume ratio J (the porosity's) and reference-map
-    gradient G: F = G^-1 r^P, r = J det G = J/J_xi, P = I/2 + psi dev(C), C = G^-T G^-1 (the
-    weights of :func:`_deformation_components`, k = :data:`VOLUME_CORRECTION_SHARPNESS`).
-    det F = J; F = G^-1 when the two volumes agree (r = 1).  Where they do not (a Newton iterate,
-    or the discretisation's drift), the mismatch goes isotropically where the stretches meet and
-    along the most deformed direction where they differ: a y-invariant state,
-    G = diag(1/J_xi, 1), has F = diag(J, 1) up to a transverse stretch of order
-    (r - 1)/(k log J)^2, so that the split does not see the mismatch as a transverse stretch
-    (docs/model-2d.md).  Objective (F(J, G R^T) = R F(J, G)) and smooth in (J, G)."""
+    """F = sqrt(J/det G) adj(G) of cells with volume ratio J and reference-map gradient G."""
     G = np.asarray(G, float)
-    J = np.broadcast_to(np.asarray(J, float), G.shape[:-2])
-    F00, F01, F10, F11 = _as_hyperdual_free(_deformation_components)(J, G[..., 0, 0], G[..., 0, 1],
-                                                                     G[..., 1, 0], G[..., 1, 1])
-    return np.stack([np.stack([F00, F01], -1), np.stack([F10, F11], -1)], -2)
+    det = G[..., 0, 0] * G[..., 1, 1] - G[..., 0, 1] * G[..., 1, 0]
+    return np.sqrt(J / det)[..., None, None] * adjugate(G)
 
 
 def deformation_derivatives(J, G):
-    """F of :func:`deformation` and its first and second derivatives in y = (J, G_00, G_01, G_10,
-    G_11), exact (hyper-dual numbers): ``F`` (..., 2, 2), ``dF`` (..., 5, 2, 2), ``d2F``
-    (..., 5, 5, 2, 2)."""
+    """F and its first and second derivatives in y = (J, G_00, G_01, G_10, G_11):
+    ``F`` (..., 2, 2), ``dF`` (..., 5, 2, 2), ``d2F`` (..., 5, 5, 2, 2)."""
     G = np.asarray(G, float)
-    J = np.broadcast_to(np.asarray(J, float), G.shape[:-2])
-    y = np.stack([J, G[..., 0, 0], G[..., 0, 1], G[..., 1, 0], G[..., 1, 1]])
-    values, first, second = hd.derivatives(_deformation_components, y)
+    J = np.asarray(J, float)
+    det = G[..., 0, 0] * G[..., 1, 1] - G[..., 0, 1] * G[..., 1, 0]
+    s = np.sqrt(J / det)
+    adj = adjugate(G)
+    cof = np.swapaxes(adj, -1, -2)
     shape = J.shape
-    F = np.moveaxis(values, 0, -1).reshape(shape + (2, 2))
-    dF = np.moveaxis(first, (0, 1), (-1, -2)).reshape(shape + (5, 2, 2))
-    d2F = np.moveaxis(second, (0, 1, 2), (-1, -3, -2)).reshape(shape + (5, 5, 2, 2))
+    # ds/dy, d2s/dy dy
+    ds = np.zeros(shape + (5,))
+    ds[..., 0] = s / (2.0 * J)
+    ds[..., 1:] = (-s / (2.0 * det))[..., None] * cof.reshape(shape + (4,))
+    cof4 = cof.reshape(shape + (4,))
+    d2s = np.zeros(shape + (5, 5))
+    d2s[..., 0, 0] = -s / (4.0 * J**2)
+    d2s[..., 0, 1:] = d2s[..., 1:, 0] = (-s / (4.0 * J * det))[..., None] * cof4
+    d2s[..., 1:, 1:] = ((3.0 * s / (4.0 * det**2))[..., None, None] * cof4[..., :, None] * cof4[..., None, :]
+                        - (s / (2.0 * det))[..., None, None] * _COF.reshape(4, 4))
+    dadj = np.zeros((5, 2, 2))
+    dadj[1:] = np.transpose(_ADJ, (2, 3, 0, 1)).reshape(4, 2, 2)
+    F = s[..., None, None] * adj
+    dF = ds[..., :, None, None] * adj[..., None, :, :] + s[..., None, None, None] * dadj
+    d2F = (d2s[..., :, :, None, None] * adj[..., None, None, :, :]
+           + ds[..., :, None, None, None] * dadj[None, :, :, :]
+           + ds[..., None, :, None, None] * dadj[:, None, :, :])
     return F, dF, d2F
 
 
