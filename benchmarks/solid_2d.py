@@ -1,7 +1,7 @@
 """The 2D liquid-solid model against the 1D one it reduces to (docs/model-2d.md, "The solid in 2D"):
 Fig 2.5's through-flow compression on N cells (1D) and on an N x 3 strip periodic in y (2D).
 
-    python benchmarks/solid_2d.py [--sizes 40 200 500] [--t-same 0.01] [--t-scene 2] [--scene-size 100]
+    python benchmarks/solid_2d.py [--sizes 40 200 500] [--t-same 0.01] [--t-scene 2] [--scene-sizes 100 500]
 
 Table 1, "same steps": both models on one schedule (dt0 = 1e-5 growing by 1.5 to 2e-4 whatever the
 sweeps, tol 1e-11) to --t-same, Gamma2 = 1e-4: wall times side by side, the largest difference in
@@ -15,6 +15,7 @@ import numpy as np
 
 from cavities import domains, fipy_fast, scenes
 from cavities.models import LiquidSolid2DModel, LiquidSolidModel
+from cavities.errors import RunFailed
 from cavities.stepper import Stepper, StepperOptions
 
 
@@ -26,8 +27,12 @@ def _pair(n, t_end, options_for, **set_values):
         model = model_class(domain, params, options, np.full(domain.ncells, params.phi0))
         stepper = Stepper(model, options_for(sc, options))
         t0 = time.perf_counter()
-        stepper.run(t_end)
-        out[name] = dict(model=model, stats=stepper.stats, wall=time.perf_counter() - t0)
+        failed = None
+        try:
+            stepper.run(t_end)
+        except RunFailed as err:
+            failed = f"failed at t = {stepper.t:.4g}: {str(err).split(': ', 1)[-1]}"
+        out[name] = dict(model=model, stats=stepper.stats, wall=time.perf_counter() - t0, failed=failed)
     return out
 
 
@@ -46,14 +51,17 @@ def same_steps(sizes, t_end):
               f"{r['2D']['stats'].rejected} | {diff:.1e} | {np.max(np.abs(two.u[1])):.1e} |")
 
 
-def scene_settings(n, t_end):
+def scene_settings(sizes, t_end):
     print(f"\nscene settings to t = {t_end:g} (liquid-solid's adaptive steps, tol 1e-6)")
-    print("| cells | wall s | steps | rejected | sweeps |")
-    print("|---|---|---|---|---|")
-    r = _pair(n, t_end, lambda sc, o: sc.stepper_options(o))
-    for name, cells in (("1D", f"{n}"), ("2D", f"{n}x3")):
-        s = r[name]["stats"]
-        print(f"| {cells} | {r[name]['wall']:.1f} | {s.steps} | {s.rejected} | {s.sweeps} |")
+    print("| cells | wall s | steps | rejected | sweeps | volume mismatch | status |")
+    print("|---|---|---|---|---|---|---|")
+    for n in sizes:
+        r = _pair(n, t_end, lambda sc, o: sc.stepper_options(o))
+        for name, cells in (("1D", f"{n}"), ("2D", f"{n}x3")):
+            s, model = r[name]["stats"], r[name]["model"]
+            mismatch = f"{model.volume_mismatch():.1e}" if name == "2D" else "-"
+            print(f"| {cells} | {r[name]['wall']:.1f} | {s.steps} | {s.rejected} | {s.sweeps} | {mismatch} | "
+                  f"{r[name]['failed'] or 'complete'} |")
 
 
 if __name__ == "__main__":
@@ -61,8 +69,8 @@ if __name__ == "__main__":
     ap.add_argument("--sizes", type=int, nargs="+", default=[40, 200, 500])
     ap.add_argument("--t-same", type=float, default=0.01)
     ap.add_argument("--t-scene", type=float, default=2.0)
-    ap.add_argument("--scene-size", type=int, default=100)
+    ap.add_argument("--scene-sizes", type=int, nargs="+", default=[100])
     args = ap.parse_args()
     fipy_fast.from_environment()  # as the runner does: FiPy's faster builds (CAVITIES_FIPY=stock for FiPy's own)
     same_steps(args.sizes, args.t_same)
-    scene_settings(args.scene_size, args.t_scene)
+    scene_settings(args.scene_sizes, args.t_scene)

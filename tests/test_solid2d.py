@@ -20,9 +20,11 @@ def _setup(**set_values):
 
 def _same_schedule(dt_max, tol=1e-11):
     """dt0 = 1e-5 growing by 1.5 up to dt_max whatever the sweeps: two models that converge at
-    every step take the same steps."""
+    every step take the same steps.  60 sweeps: the first steps leave J = 1, where the 1D law's
+    split switches, and there the 1D sweeps can take 31 (Fig 2.5's case at 200 cells, tol 1e-9,
+    FiPy's faster builds on an AMD EPYC), depending on round-off."""
     return StepperOptions(dt0=1e-5, dt_max=dt_max, grow=1.5, easy_sweeps=1000, hard_sweeps=1000, tol=tol,
-                          max_sweeps=30)
+                          max_sweeps=60)
 
 
 def _y_invariant_against_1d(n, t_end, tol=1e-11, **set_values):
@@ -175,7 +177,8 @@ def test_the_scene_runs_on_a_strip_and_writes_vectors_and_tensors(tmp_path):
     for name in ("phi", "d", "u_x", "u_y", "sigma", "sigma_yy", "sigma_xy", "sigma_1", "sigma_2"):
         assert r[name].shape == (2, 72)
     assert np.all(r["sigma_1"] >= r["sigma_2"])
-    assert np.max(np.abs(r["u_y"])) < 1e-12 < np.max(np.abs(r["u_x"]))
+    # u_y is round-off (relative to u_x: LU's error times the conditioning, over the steps)
+    assert np.max(np.abs(r["u_y"])) < 1e-8 * np.max(np.abs(r["u_x"])) and np.max(np.abs(r["u_x"])) > 1e-3
     with meshio.xdmf.TimeSeriesReader(str(out / "result.xdmf")) as reader:
         reader.read_points_cells()
         _, _, cell_data = reader.read_data(1)
