@@ -38,7 +38,7 @@ def _pair(n, t_end, options_for, **set_values):
 
 def same_steps(sizes, t_end):
     schedule = lambda sc, o: StepperOptions(dt0=1e-5, dt_max=2e-4, grow=1.5, easy_sweeps=1000, hard_sweeps=1000,
-                                            tol=1e-11, max_sweeps=30)
+                                            tol=1e-11, max_sweeps=60)
     print(f"same steps to t = {t_end:g} (Gamma2 = 1e-4, tol 1e-11)")
     print("| N | 1D s | N x 3 s | ratio | steps (1D, 2D) | rejected (1D, 2D) | max abs phi diff | max abs u_y |")
     print("|---|---|---|---|---|---|---|---|")

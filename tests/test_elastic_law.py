@@ -142,3 +142,16 @@ def test_the_tangent_does_not_flip_with_round_off_at_the_switch():
     # beyond the band the tensile side is the tensile one
     far_plus, far_minus = LAW.tangent(np.diag([1.3, 1.0 + 1e-6]))
     assert far_plus[1, 1, 1, 1] > A_above[0][1, 1, 1, 1] + 0.5 * LAW.G
+
+
+@pytest.mark.parametrize("l1, l2", [(0.7, 1.3), (1.2, 1.0), (0.6, 0.9), (2.5, 1.4)])
+def test_the_principal_stresses_are_the_cauchy_stress_of_a_diagonal_deformation(l1, l2):
+    """principal_stress (the radial solution's law) is cauchy(diag(l1, l2)) undamaged, l2 = 1 is
+    the 1D stress, and its derivatives are central differences of it."""
+    s1, s2 = LAW.principal_stress(l1, l2)
+    np.testing.assert_allclose([s1, s2], np.diag(LAW.cauchy(np.diag([l1, l2]))), rtol=1e-13, atol=1e-14)
+    assert LAW.principal_stress(l1, 1.0)[0] == pytest.approx(LAW.stress_1d(l1), rel=1e-14)
+    h = 1e-6
+    fd = [(LAW.principal_stress(l1 + h, l2)[0] - LAW.principal_stress(l1 - h, l2)[0]) / (2 * h),
+          (LAW.principal_stress(l1, l2 + h)[0] - LAW.principal_stress(l1, l2 - h)[0]) / (2 * h)]
+    np.testing.assert_allclose(LAW.principal_stress_derivatives(l1, l2), fd, rtol=1e-8)
