@@ -1,6 +1,6 @@
 """cavities: run a scene, make or re-plot a thesis figure, or ask a quick calculator.
 
-Commands: list, run, movie, figure, replot, stability, reduced, toy, coexistence
+Commands: list, run, study, movie, figure, replot, stability, reduced, toy, coexistence
 (``cavities COMMAND --help`` for each).
 
 FiPy inspects ``sys.argv`` for its own flags (``--petsc``, ``--inline``,
@@ -15,7 +15,8 @@ import json
 import os
 import sys
 
-from .cli_options import add_figure_options, default_figures_dir, out_help
+from .cli_options import (add_figure_options, add_scheduler_option, default_figures_dir, out_help,
+                          parse_value as _value)
 from .fipy_env import import_fipy_cleanly
 from .parameters import ParameterError
 from .results import jsonable
@@ -23,18 +24,6 @@ from .results import jsonable
 #: FiPy's own command-line flags (fipy/tools/parser.py, fipy/solvers, fipy/tools/inline.py)
 FIPY_FLAGS = ("--petsc", "--trilinos", "--scipy", "--pyamgx", "--inline", "--cache", "--no-cache",
               "--lsmlib", "--skfmm")
-
-
-def _value(text):
-    low = text.strip().lower()
-    if low in ("none", "null"):
-        return None
-    if low in ("true", "false"):
-        return low == "true"
-    try:
-        return int(text) if low.lstrip("+-").isdigit() else float(text)
-    except ValueError:
-        return text
 
 
 def _set_pairs(pairs):
@@ -78,6 +67,15 @@ EPILOG = """examples:
   cavities run formation --set D=1 chi_gs=2 --out run/f --checkpoint run/f.ckpt.npz
   cavities figure fig2_5
   cavities stability --preset fig3_1 --set D=1.5 --json"""
+
+
+STUDY_EPILOG = """examples:
+  cavities study formation --grid D=0.5,1,2 chi_gs=1:4:4 --cells 200 --t-end 0.05 --out study/f
+  cavities study gas-liquid --grid phi_g0=0.3:0.7:5 --repeat 3 --t-end 0.01 --out study/gl
+  cavities study formation --grid D=0.5,1 --scheduler local:2 --out study/f2
+
+Every case is checked before any work; finished cases are reused (same settings) and an
+interrupted study continues where it stopped when started again."""
 
 
 def build_parser():
@@ -127,6 +125,37 @@ def build_parser():
     mv.add_argument("--field", help="the field to show (default: the first)")
     mv.add_argument("--out", help="the GIF (default <run>/movie.gif)")
     mv.add_argument("--fps", type=float, default=4.0, help="frames per second (default 4)")
+    st = sub.add_parser("study", help="a parameter study: a scene over a grid of parameters, cached and resumable, "
+                        "into study.csv and study.png", formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog=STUDY_EPILOG)
+    st.add_argument("scene", help="a scene name (cavities list)")
+    st.add_argument("--grid", nargs="+", action="extend", default=[], metavar="NAME=VALUES", required=True,
+                    help="an axis of the grid: NAME=v1,v2,... or NAME=start:stop:num (evenly spaced) or "
+                         "NAME=start:stop:num:log; NAME a parameter or scene option; the cases are the "
+                         "Cartesian product of the axes")
+    st.add_argument("--set", nargs="*", action="extend", default=[], metavar="NAME=VALUE",
+                    help="fixed parameters and scene options of every case (as for cavities run)")
+    st.add_argument("--preset", help="the parameters and options of a thesis figure (default: the scene's own)")
+    st.add_argument("--cells", metavar="N|NXxNY", help="resolution of every case (default: the scene's)")
+    st.add_argument("--t-end", type=float, metavar="T", help="end time of every case (default: the scene's)")
+    st.add_argument("--times", metavar="T1,T2,...", help="comma-separated snapshot times (default: the scene's)")
+    st.add_argument("--repeat", type=int, metavar="N",
+                    help="N realisations of every grid point, seeds --seed-from ... --seed-from + N - 1 "
+                         "(scenes with a seed option)")
+    st.add_argument("--seed-from", type=int, default=0, metavar="K", help="the first seed of --repeat (default 0)")
+    st.add_argument("--out", default="study", metavar="DIR",
+                    help="folder of the cases, study.json, study.csv and study.png (default: ./study); "
+                         "a folder holding another study is refused unless --overwrite")
+    st.add_argument("--overwrite", action="store_true",
+                    help="recompute the cases of another study in --out")
+    st.add_argument("--retry-failed", action="store_true",
+                    help="rerun cases saved as failed (default: report them again)")
+    st.add_argument("--precision", choices=("double", "single"), default="double",
+                    help="storage precision of the cases' fields (single: float32)")
+    st.add_argument("--workers", type=int, metavar="N",
+                    help="processes of the local pool (default: one per core, at most one per case)")
+    add_scheduler_option(st)
+    st.add_argument("--quiet", action="store_true", help="no progress lines")
     f = sub.add_parser("figure", help="compute (if needed) and plot a thesis figure")
     f.add_argument("id", help="a figure id (cavities list)")
     add_figure_options(f)
@@ -209,6 +238,14 @@ def _movie(result, field, path, fps=4.0, asked_by="--movie"):
     return write_movie(result, path, field, fps=fps)
 
 
+def _no_workers_with_scheduler(args):
+    if args.workers is not None and args.scheduler is not None:
+        raise ParameterError("--workers and --scheduler exclude each other (local:N sets the workers of a "
+                             "local Dask cluster)")
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers {args.workers} is outside the allowed range: a whole number >= 1")
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     if args.command in ("stability", "reduced", "toy", "coexistence"):  # no FiPy needed
@@ -250,10 +287,27 @@ def main(argv=None):
             res = Result.load(args.run)
             print(_movie(res, args.field, args.out or os.path.join(args.run, "movie.gif"), args.fps,
                          asked_by="cavities movie"))
+        elif args.command == "study":
+            from . import study
+            from .sweep import scheduler_executor
+            _no_workers_with_scheduler(args)
+            grid = study.parse_grid(args.grid)
+            with scheduler_executor(args.scheduler) as executor:
+                rows = study.run_study(args.scene, grid, args.out, set_values=_set_pairs(args.set),
+                                       preset=args.preset, cells=_cells(args.cells), t_end=args.t_end,
+                                       times=_times(args.times), repeat=args.repeat, seed_from=args.seed_from,
+                                       executor=executor, workers=args.workers, progress=not args.quiet,
+                                       retry_failed=args.retry_failed, overwrite=args.overwrite,
+                                       precision=args.precision)
+            print(study.summary_line(rows, args.out))
         elif args.command == "figure":
             from . import figures
-            print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,
-                               cases=args.cases, workers=args.workers, formats=args.format))
+            from .sweep import scheduler_executor
+            _no_workers_with_scheduler(args)
+            with scheduler_executor(args.scheduler) as executor:
+                print(figures.make(args.id, args.out, quick=args.quick, progress=not args.quiet,
+                                   cases=args.cases, workers=args.workers, formats=args.format,
+                                   executor=executor))
         elif args.command == "replot":
             from . import figures
             base = os.path.join(args.out, "quick") if args.quick else args.out

@@ -5,6 +5,19 @@ from __future__ import annotations
 import os
 
 
+def parse_value(text):
+    """A command-line value: None/null, true/false, an int, a float, or else the text itself."""
+    low = text.strip().lower()
+    if low in ("none", "null"):
+        return None
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return int(text) if low.lstrip("+-").isdigit() else float(text)
+    except ValueError:
+        return text
+
+
 def default_figures_dir():
     """Where figures and their data live by default: the repository's ``figures/`` when the
     package runs from a clone (an editable install), whatever the current folder; otherwise
@@ -32,5 +45,13 @@ def add_figure_options(ap, out=None):
                          "plot from all the figure's cases on disk")
     ap.add_argument("--workers", type=int, metavar="N",
                     help="processes for the simulation sweeps (default: one per core)")
+    add_scheduler_option(ap)
     ap.add_argument("--format", nargs="+", default=[], metavar="FMT",
                     help="also write the figure as pdf and/or svg (the PNG is always written)")
+
+
+def add_scheduler_option(ap):
+    ap.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run the cases on Dask: local:N (a local cluster of N single-threaded worker "
+                         "processes) or a running scheduler's address (tcp://host:8786; its workers must "
+                         "import cavities and see --out); default: a local process pool (docs/sweeps.md)")

@@ -174,7 +174,7 @@ def _spec(case):
             "precision": getattr(case, "precision", "double")}
 
 
-def _validate(cases):
+def validate(cases):
     """Names and settings of every case, before any work (ParameterError otherwise)."""
     from . import scenes
     from .parameters import ParameterError
@@ -229,6 +229,53 @@ def local_pool(workers=None):
     workers = workers or os.cpu_count() or 1
     return cf.ProcessPoolExecutor(max_workers=workers, initializer=_init_worker,
                                   mp_context=multiprocessing.get_context("spawn"))
+
+
+#: seconds a Dask scheduler address has to answer before the sweep gives up (nothing started)
+SCHEDULER_TIMEOUT = 3.0
+
+
+@contextlib.contextmanager
+def scheduler_executor(scheduler, timeout=SCHEDULER_TIMEOUT):
+    """The executor of ``--scheduler``: None (the default local process pool, chosen by
+    :func:`run_sweep`), ``"local:N"`` (a Dask ``LocalCluster`` of N single-threaded worker
+    processes, started here and closed at the end) or the address of a running Dask scheduler
+    (``tcp://host:8786``; its workers must import cavities and see the output folder).  An
+    address that does not answer within ``timeout`` seconds is a ParameterError."""
+    from .parameters import ParameterError
+    if scheduler is None:
+        yield None
+        return
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ParameterError(f"scheduler = {scheduler!r} is not allowed; allowed: local:N or a Dask "
+                             "scheduler's address (tcp://host:8786)")
+    try:
+        import distributed
+    except ImportError:
+        raise ParameterError(f"scheduler = {scheduler!r} needs Dask: pip install 'cavities[dask]'") from None
+    import logging
+    if scheduler.startswith("local:"):
+        n = scheduler.split(":", 1)[1]
+        if not n.isdigit() or int(n) < 1:
+            raise ParameterError(f"scheduler = {scheduler!r}: local:N needs a whole number N >= 1 of workers")
+        cluster = distributed.LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.ERROR)
+        try:
+            with distributed.Client(cluster) as client:
+                yield client
+        finally:
+            cluster.close()
+        return
+    try:
+        client = distributed.Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ParameterError(f"scheduler = {scheduler!r} does not answer within {timeout:g} s "
+                             f"({type(err).__name__}); start one (dask scheduler; dask worker ADDRESS) "
+                             "or use local:N") from None
+    try:
+        yield client
+    finally:
+        client.close()
 
 
 def stop_pool(pool):
@@ -290,7 +337,9 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     see ``out_dir`` on a shared file system); default a ``spawn`` process pool of
     ``max_workers`` (default ``min(cases to run, cpu count)``) processes.
     ``progress``: one line per finished case on stderr (count, elapsed, ETA)
-    and a summary; ``False`` prints only the failed cases and RSS warnings, if any.
+    and a summary, under a tqdm bar of the cases on a terminal; ``False`` prints only the
+    failed cases and RSS warnings, if any.  A sweep that finds every case on disk leaves
+    ``sweep.json`` as the sweep that computed them wrote it.
     ``retry_failed``: rerun cases saved as failed (default: report them again).
     ``share``: other sweep folders; a case not cached in ``out_dir`` whose settings match a
     finished run saved in one of them (under any name) is copied from there, not rerun
@@ -301,7 +350,7 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
     """
     import_fipy_cleanly()  # validation builds no mesh but imports the scenes (FiPy)
     cases = list(cases)
-    _validate(cases)
+    validate(cases)
     os.makedirs(out_dir, exist_ok=True)
     t0 = time.perf_counter()
     say = (lambda text: print(text, file=sys.stderr, flush=True)) if progress else (lambda text: None)
@@ -350,6 +399,11 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         + (f" ({n_cached_failed} failed earlier; retry_failed=True reruns them)" if n_cached_failed else "")
         + (f", {len(todo)} to run on {label}" if todo else ""))
 
+    bar = None
+    if progress and todo and getattr(sys.stderr, "isatty", lambda: False)():
+        from tqdm import tqdm  # on a terminal: a bar of the cases (done, ETA), the lines above it
+        bar = tqdm(total=len(todo), desc="sweep", unit="case", file=sys.stderr, dynamic_ncols=True)
+        say = lambda text: bar.write(text, file=sys.stderr)  # noqa: E731
     computed, rss = {}, {}
     futures, done = {}, 0
     signals = contextlib.ExitStack()  # SIGTERM and SIGINT stop the sweep as Ctrl-C does
@@ -383,6 +437,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
                 + (f" in {wall:.1f} s" if wall is not None else "")
                 + (f", worker {rss[case.name]:.0f} MiB" if case.name in rss else "")
                 + f"; elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
+            if bar is not None:
+                bar.update(1)
             log[case.name] = {"source": "run", "status": res.meta.get("status"),
                               "message": res.meta.get("message", ""), "wall_time": wall,
                               "peak_rss_mib": rss.get(case.name), "pid": info.get("pid")}
@@ -405,6 +461,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
         raise
     finally:
         signals.close()
+        if bar is not None:
+            bar.close()
         if own:
             executor.shutdown(wait=True)
 
@@ -417,7 +475,10 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
             results.failed[case.name] = res.meta.get("message", "")
     results.peak_rss_mib.update(rss)
     elapsed = time.perf_counter() - t0
-    _write_log(out_dir, cases, found, log, elapsed)
+    if todo or not os.path.isfile(os.path.join(out_dir, "sweep.json")):
+        # a sweep that ran nothing keeps the log of the one that computed the cases (and a
+        # clone's tracked figures/data/*/sweep.json unchanged)
+        _write_log(out_dir, cases, found, log, elapsed)
 
     say(f"sweep: done in {_clock(elapsed)}: {len(results.cached)} from cache, "
         f"{len(results.computed)} computed, {len(results.failed)} failed"

@@ -128,8 +128,9 @@ class Energy(Tracker):
 
 
 class Progress(Tracker):
-    """A progress line on stderr every ``interval`` seconds of wall time (with the free
-    energy when an :class:`Energy` tracker is given)."""
+    """The run's progress on stderr: on a terminal a tqdm bar of the time reached (with dt, the
+    step counts and the free energy when an :class:`Energy` tracker is given); otherwise (a log
+    file, CI) a line every ``interval`` seconds of wall time, at least 15 s apart."""
 
     def __init__(self, t_end, interval=2.0, stream=None, label="", energy: Optional[Energy] = None):
         self.t_end, self.interval, self.label, self.energy = t_end, interval, label, energy
@@ -139,30 +140,49 @@ class Progress(Tracker):
             self.interval = max(interval, 15.0)
         self._last = 0.0
         self._t0 = 0.0
+        self._bar = None
 
     def start(self, stepper):
         self._t0 = self._last = time.perf_counter()
+        if self._tty:
+            from tqdm import tqdm
+            self._bar = tqdm(total=self.t_end, initial=min(stepper.t, self.t_end), file=self.stream,
+                             desc=self.label.rstrip(": ") or None, dynamic_ncols=True, mininterval=0.5,
+                             bar_format="{desc}: {percentage:3.0f}%|{bar}| t={n:.4g}/{total:.4g} "
+                                        "[{elapsed}<{remaining}{postfix}]")
+
+    def _counts(self, stepper):
+        s = stepper.stats
+        return f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} rejected={s.rejected}{self._energy()}"
 
     def _line(self, stepper, end="\r"):
         frac = min(1.0, stepper.t / self.t_end) if self.t_end > 0 else 1.0
         bar = "#" * int(30 * frac)
-        s = stepper.stats
         self.stream.write(f"{self.label}[{bar:<30}] t={stepper.t:.4g}/{self.t_end:.4g} "
-                          f"dt={stepper.dt:.2e} steps={s.steps} sweeps={s.sweeps} "
-                          f"rejected={s.rejected}{self._energy()} {time.perf_counter() - self._t0:.1f}s{end}")
+                          f"{self._counts(stepper)} {time.perf_counter() - self._t0:.1f}s{end}")
         self.stream.flush()
 
     def _energy(self):
         return f" F={self.energy.energy[-1]:.7g}" if self.energy is not None and self.energy.energy else ""
 
     def after_step(self, stepper, info):
+        if self._bar is not None:
+            self._bar.set_postfix_str(self._counts(stepper), refresh=False)
+            self._bar.update(min(stepper.t, self.t_end) - self._bar.n)
+            return False
         now = time.perf_counter()
         if now - self._last >= self.interval:
             self._last = now
-            self._line(stepper, end="\r" if self._tty else "\n")
+            self._line(stepper, end="\n")
         return False
 
     def finish(self, stepper):
+        if self._bar is not None:
+            self._bar.set_postfix_str(self._counts(stepper), refresh=False)
+            self._bar.update(min(stepper.t, self.t_end) - self._bar.n)
+            self._bar.close()
+            self._bar = None
+            return
         self._line(stepper, end="\n")
 
 

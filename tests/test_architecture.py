@@ -70,7 +70,7 @@ LAYERS = {
     2: ("faces", "fipy_fast", "terms", "solvers"),
     3: ("domains", "models", "stepper", "trackers"),
     4: ("scenes", "runner"),
-    5: ("sweep", "figures", "cli", "__main__"),
+    5: ("sweep", "study", "figures", "cli", "__main__"),
 }
 
 

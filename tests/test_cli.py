@@ -12,7 +12,7 @@ from cavities.errors import RunFailed
 from cavities.results import Result
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-COMMANDS = ("list", "run", "movie", "figure", "replot", "stability", "reduced", "toy", "coexistence")
+COMMANDS = ("list", "run", "movie", "figure", "replot", "study", "stability", "reduced", "toy", "coexistence")
 
 
 def _subparsers():

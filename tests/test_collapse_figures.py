@@ -124,7 +124,7 @@ def test_branch_and_rate_differences_on_constructed_runs():
 def test_every_case_is_valid_before_work(fig_id):
     """Full and quick case lists: distinct usable names, valid options (ParameterError first)."""
     for quick in (True, False):
-        sweep._validate(figures.FIGURES[fig_id].cases(quick))
+        sweep.validate(figures.FIGURES[fig_id].cases(quick))
     assert fig_id in figures.CHAPTERS[4]
 
 

@@ -24,7 +24,7 @@ CHAPTERS = {
 def chapter_main(chapter, argv=None, out=None):
     """The body of ``runs/chapterN.py``: make each figure of the chapter
     (``--quick``, ``--out`` (default: the repository's figures/), ``--quiet``, ``--only``, ``--cases``,
-    ``--workers``, ``--format``)."""
+    ``--workers`` or ``--scheduler``, ``--format``)."""
     import argparse
     import time
     fig_ids = CHAPTERS[chapter]
@@ -39,18 +39,30 @@ def chapter_main(chapter, argv=None, out=None):
         ap.error(str(err))
     if args.workers is not None and args.workers < 1:
         ap.error(f"--workers {args.workers}: allowed range is a whole number >= 1")
+    if args.workers is not None and args.scheduler is not None:
+        ap.error("--workers and --scheduler exclude each other (local:N sets the workers of a local Dask cluster)")
     for fig_id in args.only or fig_ids:
         if fig_id not in fig_ids:
             ap.error(f"figure {fig_id!r} is not one of {', '.join(fig_ids)}")
     if args.cases and len(args.only or ()) != 1:
         ap.error("--cases needs exactly one figure in --only")
+    from ..sweep import scheduler_executor
+    try:
+        with scheduler_executor(args.scheduler) as executor:
+            _make_chapter(args, fig_ids, executor)
+    except ParameterError as err:
+        ap.exit(2, f"{ap.prog}: error: {err}\n")
+
+
+def _make_chapter(args, fig_ids, executor):
+    import time
     total = time.perf_counter()
     chosen = args.only or fig_ids
     failed = {}
     if not args.cases and sum(not isinstance(pipeline.FIGURES[i], AnalyticFigure) for i in chosen) > 1:
         # all the figures' runs first, on one pool; then each figure is plotted from the cache
         failed = compute_together(chosen, args.out, quick=args.quick, progress=not args.quiet,
-                                  workers=args.workers)
+                                  workers=args.workers, executor=executor)
         print(f"runs of {', '.join(i for i in chosen if not isinstance(pipeline.FIGURES[i], AnalyticFigure))}: "
               f"{time.perf_counter() - total:.1f} s", flush=True)
     for fig_id in chosen:
@@ -59,7 +71,7 @@ def chapter_main(chapter, argv=None, out=None):
             continue
         t0 = time.perf_counter()
         png = make(fig_id, args.out, quick=args.quick, progress=not args.quiet, cases=args.cases,
-                   workers=args.workers, formats=args.format)
+                   workers=args.workers, formats=args.format, executor=executor)
         print(f"{fig_id}: {os.path.relpath(png)} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print(f"total {time.perf_counter() - total:.1f} s", flush=True)
     if failed:

@@ -67,7 +67,36 @@ class AnalyticFigure:
     uses: tuple = ()
 
 
+#: what an analytic figure's data.json records of the computation that made it, not of the data
+VOLATILE_META = ("wall_time",)
+
+
+def _same_data(folder, arrays, meta):
+    """Whether ``folder`` already holds these arrays (bit for bit) and this meta (but for
+    :data:`VOLATILE_META`)."""
+    try:
+        old_arrays, old_meta = load_data(folder)
+    except (OSError, ValueError, KeyError):
+        return False
+    strip = lambda m: {k: v for k, v in m.items() if k not in VOLATILE_META}  # noqa: E731
+    if strip(old_meta) != strip(json.loads(json.dumps(jsonable(meta), sort_keys=True))):
+        return False
+    def equal(a, b):
+        a = np.asarray(a)
+        if a.dtype != b.dtype or a.shape != b.shape:
+            return False
+        try:
+            return bool(np.array_equal(a, b, equal_nan=True))
+        except TypeError:  # strings, objects
+            return bool(np.array_equal(a, b))
+    return set(old_arrays) == set(arrays) and all(equal(arrays[k], old_arrays[k]) for k in arrays)
+
+
 def save_data(folder, arrays, meta):
+    """Write ``data.{npz,json}``, unless the folder holds the same data already (then the files,
+    and a clone's tracked copies, stay as they are: only the wall time would change)."""
+    if _same_data(folder, arrays, meta):
+        return
     os.makedirs(folder, exist_ok=True)
     np.savez_compressed(os.path.join(folder, "data.npz"), **arrays)
     with open(os.path.join(folder, "data.json"), "w") as fh:
@@ -122,7 +151,7 @@ def compute(fig, data_dir, quick=False, progress=True, executor=None, cases=None
     return dict(results)
 
 
-def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, workers=None):
+def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, workers=None, executor=None):
     """Run the cases of several figures at once on one local pool of ``workers`` processes
     (default one per core), so that no core idles while one figure's last long case runs
     (Chapter 2: the four Fig 2.5 cases beside Figs 2.4 and 2.6).  Each figure's sweep runs in
@@ -130,7 +159,8 @@ def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, wor
     settings) go one after another in one thread, so the later ones copy it.  The cases stay in
     their figures' folders, and :func:`make` then plots each figure from the cache.  Returns
     {figure id: RunFailed} for the figures with failed cases; the other cases are all saved.
-    Ctrl-C stops the pool's workers and is raised again."""
+    Ctrl-C stops the pool's workers and is raised again.  ``executor`` (a Dask client,
+    :func:`cavities.sweep.scheduler_executor`) replaces the local pool; it is not closed here."""
     import concurrent.futures as cf
     from ..fipy_env import import_fipy_cleanly
     import_fipy_cleanly()  # the case signatures resolve the scenes (FiPy) in this process
@@ -145,7 +175,8 @@ def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, wor
         chains = [ch for ch in chains if ch not in linked] + [[g for ch in linked for g in ch] + [f]]
     data_dir = os.path.join(os.path.join(out_dir, "quick") if quick else out_dir, "data")
     errors = {}
-    pool = local_pool(workers)
+    own = executor is None
+    pool = local_pool(workers) if own else executor
 
     def run_chain(chain):
         for fig in chain:
@@ -161,22 +192,26 @@ def compute_together(fig_ids, out_dir="figures", quick=False, progress=True, wor
                 for fut in cf.as_completed(futures):
                     fut.result()
             except KeyboardInterrupt:
-                stop_pool(pool)  # the threads' sweeps then see their futures fail and return
+                if own:
+                    stop_pool(pool)  # the threads' sweeps then see their futures fail and return
                 print("figures: interrupted; the finished cases are saved (the sweeps above list the "
                       "stopped ones as failed, not cached); run again to compute the others",
                       file=sys.stderr, flush=True)
                 raise
     finally:
-        pool.shutdown(wait=True)
+        if own:
+            pool.shutdown(wait=True)
     return errors
 
 
-def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None, formats=()):
+def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, workers=None, formats=(),
+         executor=None):
     """Compute and plot one figure; returns the path of the PNG.  With ``cases`` (shell-style
     name patterns) only the matching cases are computed, and the figure is plotted from every
     case on disk: a large sweep can be filled in a part at a time.  ``workers``: processes of
     the local pool (default one per core; 1 leaves the other cores free).  ``formats``: vector
-    formats written beside the PNG (:data:`~cavities.figures.style.VECTOR_FORMATS`)."""
+    formats written beside the PNG (:data:`~cavities.figures.style.VECTOR_FORMATS`).  ``executor``:
+    instead of the local pool, e.g. a Dask client (:func:`cavities.sweep.scheduler_executor`)."""
     if fig_id not in FIGURES:
         raise ParameterError(f"unknown figure {fig_id!r}; known figures: {', '.join(FIGURES)}")
     check_workers(workers)
@@ -195,7 +230,8 @@ def make(fig_id, out_dir="figures", quick=False, progress=True, cases=None, work
                     wall_time=time.perf_counter() - t0)
         save_data(os.path.join(base, "data", fig_id), arrays, meta)
         return replot(fig_id, base, quick=quick, formats=formats)
-    results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases, workers=workers)
+    results = compute(fig, os.path.join(base, "data"), quick, progress, cases=cases, workers=workers,
+                      executor=executor)
     return replot(fig_id, base, None if cases else results, quick, formats=formats)
 
 
