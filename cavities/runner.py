@@ -62,11 +62,17 @@ def _file_hash(path):
         return "sha256:" + hashlib.sha256(fh.read()).hexdigest()
 
 
+#: settings that a record may lack because it predates them, meaning None: runs from before
+#: meshes were read from files, and runs of a scene's original discretisation (its tag None)
+UNRECORDED_IS_NONE = ("mesh", "discretisation")
+
+
 def settings_differences(saved, asked, ignore=()):
     """How the settings ``saved`` (a result.json or a checkpoint's record) differ from
     ``asked`` (:func:`run_settings`), as readable lines; empty if they are the same run.  A
     parameter or option that ``saved`` does not list is one added later, whose default keeps
-    the old behaviour, so it counts as the same; so does a record older than ``mesh``."""
+    the old behaviour, so it counts as the same; so does a record without ``mesh`` or
+    ``discretisation`` where these are None (:data:`UNRECORDED_IS_NONE`)."""
     out = []
     for key in SETTINGS:
         if key in ignore:
@@ -74,7 +80,7 @@ def settings_differences(saved, asked, ignore=()):
         if key in ("parameters", "options"):
             have = saved.get(key) or {}
             out += [f"{k} = {have[k]!r} there, {v!r} here" for k, v in asked[key].items() if have.get(k, v) != v]
-        elif saved.get(key, None if key == "mesh" else "(not recorded)") != asked[key]:
+        elif saved.get(key, None if key in UNRECORDED_IS_NONE else "(not recorded)") != asked[key]:
             out.append(f"{key} = {saved.get(key, '(not recorded)')!r} there, {asked[key]!r} here")
     return out
 

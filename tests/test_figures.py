@@ -79,3 +79,33 @@ def test_a_figure_is_also_written_as_vector_files(tmp_path):
     with pytest.raises(ParameterError, match="format = 'eps' is not allowed; allowed: png, pdf, svg"):
         figures.make("fig2_2", str(tmp_path / "other"), quick=True, progress=False, formats=("eps",))
     assert not os.path.exists(tmp_path / "other")
+
+
+def test_every_committed_run_is_reused_by_the_cache_rule():
+    """Each case of each figure whose run is committed under figures/data/ matches it
+    (sweep.settings_match), so a clone re-plots every figure without recomputing (the rigid scene's
+    Fig 2.6 run, saved before the discretisation tag was recorded, was recomputed on every clone
+    by an earlier rule, rewriting tracked files)."""
+    from cavities import sweep
+    checked, stale = 0, []
+    for fig_id, fig in figures.FIGURES.items():
+        if isinstance(fig, figures.AnalyticFigure):
+            continue
+        for case in fig.cases(False):
+            path = os.path.join(REPO, "figures", "data", fig_id, case.name, "result.json")
+            if os.path.isfile(path):
+                checked += 1
+                with open(path) as fh:
+                    if not sweep.settings_match(json.load(fh), case):
+                        stale.append(f"{fig_id}/{case.name}")
+    assert checked > 400 and not stale, stale
+
+
+def test_an_analytic_figure_made_again_leaves_its_data_files_alone(tmp_path):
+    """Fig 2.2's data recomputed (the same up to round-off) keep the files of the first make, so
+    runs/chapter2.py on a clone leaves git status clean."""
+    figures.make("fig2_2", str(tmp_path))
+    data = tmp_path / "data" / "fig2_2"
+    stamps = {f: (data / f).stat().st_mtime_ns for f in ("data.npz", "data.json")}
+    figures.make("fig2_2", str(tmp_path))
+    assert {f: (data / f).stat().st_mtime_ns for f in stamps} == stamps

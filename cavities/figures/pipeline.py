@@ -69,11 +69,15 @@ class AnalyticFigure:
 
 #: what an analytic figure's data.json records of the computation that made it, not of the data
 VOLATILE_META = ("wall_time",)
+#: recomputed analytic data within this of the saved (relative to an array's largest value) is
+#: the same data: another CPU's round-off (Fig 2.2's energy landscape differs by 1.4e-17 at 5 of
+#: 29161 points on an AMD EPYC) does not rewrite the committed files
+SAME_DATA_RTOL = 1e-12
 
 
 def _same_data(folder, arrays, meta):
-    """Whether ``folder`` already holds these arrays (bit for bit) and this meta (but for
-    :data:`VOLATILE_META`)."""
+    """Whether ``folder`` already holds these arrays (to round-off, :data:`SAME_DATA_RTOL`; other
+    dtypes exactly) and this meta (but for :data:`VOLATILE_META`)."""
     try:
         old_arrays, old_meta = load_data(folder)
     except (OSError, ValueError, KeyError):
@@ -85,10 +89,13 @@ def _same_data(folder, arrays, meta):
         a = np.asarray(a)
         if a.dtype != b.dtype or a.shape != b.shape:
             return False
-        try:
-            return bool(np.array_equal(a, b, equal_nan=True))
-        except TypeError:  # strings, objects
+        if not np.issubdtype(a.dtype, np.floating):
             return bool(np.array_equal(a, b))
+        if not np.array_equal(np.isnan(a), np.isnan(b)):
+            return False
+        finite = ~np.isnan(a)
+        scale = np.max(np.abs(b[finite]), initial=0.0)
+        return bool(np.all(np.abs(a[finite] - b[finite]) <= SAME_DATA_RTOL * scale))
     return set(old_arrays) == set(arrays) and all(equal(arrays[k], old_arrays[k]) for k in arrays)
 
 
