@@ -109,3 +109,26 @@ def test_an_analytic_figure_made_again_leaves_its_data_files_alone(tmp_path):
     stamps = {f: (data / f).stat().st_mtime_ns for f in ("data.npz", "data.json")}
     figures.make("fig2_2", str(tmp_path))
     assert {f: (data / f).stat().st_mtime_ns for f in stamps} == stamps
+
+
+def test_the_readme_main_job_on_committed_data_rewrites_no_file(tmp_path):
+    """runs/chapter2.py (the README's main job) over a copy of the committed Chapter 2 figures
+    and data finds every run cached and leaves every file's bytes as they were (so a clone's
+    git status stays clean)."""
+    import hashlib
+    import shutil
+    import subprocess
+    import sys
+    out = tmp_path / "figures"
+    for fig_id in figures.CHAPTERS[2]:
+        shutil.copytree(os.path.join(REPO, "figures", "data", fig_id), out / "data" / fig_id)
+        for ext in ("png", "json"):
+            shutil.copy(os.path.join(REPO, "figures", f"{fig_id}.{ext}"), out)
+    digest = lambda: {str(p.relative_to(out)): hashlib.sha256(p.read_bytes()).hexdigest()  # noqa: E731
+                      for p in sorted(out.rglob("*")) if p.is_file()}
+    before = digest()
+    proc = subprocess.run([sys.executable, os.path.join(REPO, "runs", "chapter2.py"), "--out", str(out), "--quiet"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    after = digest()
+    assert after == before, sorted(k for k in after if after[k] != before.get(k))
