@@ -200,3 +200,36 @@ def test_every_scene_reports_its_numbers_and_the_gas_liquid_count_is_the_domains
                meta={"scene": "gas-liquid", "domain": {"dim": 1, "length": 1.0}, "status": "complete"})
     assert reports.report(r) == {"domains": 3, "domain_size": pytest.approx(1 / 3)}
     assert reports.main_number("gas-liquid") == "domain_size"
+
+
+def test_the_chapter_scripts_take_a_scheduler_but_not_with_workers(capsys):
+    from cavities.figures import chapter_main
+    with pytest.raises(SystemExit):
+        chapter_main(2, ["--workers", "2", "--scheduler", "local:2"])
+    assert "exclude each other" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        chapter_main(2, ["--scheduler", "local:x", "--only", "fig2_6"])
+    assert exit_info.value.code == 2 and "local:N needs a whole number" in capsys.readouterr().err
+
+
+def test_a_run_shows_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
+    """The run's progress: a tqdm bar of the time reached on a terminal, plain lines otherwise."""
+    import io
+
+    from cavities.stepper import Stepper, StepperOptions
+    from cavities import domains, scenes
+    from cavities.trackers import Progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    out = {}
+    for name, stream in (("tty", Terminal()), ("log", io.StringIO())):
+        sc, params, options, cells, *_ = scenes.setup("gas-liquid", cells=40)
+        model = sc.build(sc, sc.domain(cells, options), params, options)
+        st = Stepper(model, StepperOptions(dt0=1e-6, dt_max=1e-6, grow=1.0))
+        st.run(5e-6, trackers=[Progress(5e-6, stream=stream, label="gas-liquid: ")])
+        out[name] = stream.getvalue()
+    assert "100%|" in out["tty"] and "t=5e-06/5e-06" in out["tty"] and "steps=5" in out["tty"]
+    assert "%|" not in out["log"] and out["log"].count("\n") == 1 and "t=5e-06/5e-06" in out["log"]
