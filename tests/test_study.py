@@ -233,3 +233,20 @@ def test_a_run_shows_a_bar_on_a_terminal_and_lines_in_a_log(tmp_path):
         out[name] = stream.getvalue()
     assert "100%|" in out["tty"] and "t=5e-06/5e-06" in out["tty"] and "steps=5" in out["tty"]
     assert "%|" not in out["log"] and out["log"].count("\n") == 1 and "t=5e-06/5e-06" in out["log"]
+
+
+def test_the_reports_of_committed_runs_are_the_numbers_their_figures_report():
+    """A study's numbers come from the figures' analysis: the committed Fig 2.5 run at
+    Gamma2 = 1e-4 reports the RMS distance from the sharp-interface solution that
+    figures/fig2_5.json shows, and the committed Fig 4.2 run its plateau stress and saturation."""
+    from cavities.analysis import reports
+    repo = os.path.join(os.path.dirname(__file__), "..")
+    fig25 = json.load(open(os.path.join(repo, "figures", "fig2_5.json")))
+    r = Result.load(os.path.join(repo, "figures", "data", "fig2_5", "Gamma2=0.0001"))
+    got = reports.report(r)
+    assert got["rms_vs_sharp"] == pytest.approx(fig25["rms"][fig25["Gamma2"].index(1e-4)], rel=1e-12)
+    assert 0 < got["phi_outlet"] < r.meta["parameters"]["phi0"] and 0 < got["edge"] < 0.5
+    fig42 = json.load(open(os.path.join(repo, "figures", "fig4_2.json")))
+    got = reports.report(Result.load(os.path.join(repo, "figures", "data", "fig4_2", "fig4_2")))
+    for k in ("sigma_plat", "S_g_plat", "delta_1", "delta_2", "delta_breakthrough"):
+        assert got[k] == pytest.approx(fig42[k], rel=1e-12, abs=1e-15), k
