@@ -100,14 +100,23 @@ def test_quick_fig3_1_matches_reference(quick_fig3_1):
 
 
 def test_noise_is_periodic_zero_mean_and_mesh_independent():
-    x1 = (np.arange(100) + 0.5) / 100
-    x2 = (np.arange(400) + 0.5) / 400
-    a = scenes.formation_noise(x1, 1.0, 1e-3, 50, seed=3)
-    b = scenes.formation_noise(x2, 1.0, 1e-3, 50, seed=3)
-    assert abs(a.mean()) < 1e-15 and abs(b.mean()) < 1e-15
-    assert np.abs(b).max() <= 1e-3 + 1e-15
-    np.testing.assert_allclose(a, b[1::4] * 0 + scenes.formation_noise(x1, 1.0, 1e-3, 50, seed=3))
-    assert not np.allclose(a, scenes.formation_noise(x1, 1.0, 1e-3, 50, seed=4))
+    """nu of (3.1): a function of x alone (the 100-cell mesh's centres are every third centre of
+    the 300-cell mesh, and nu agrees there), periodic with the domain's length, zero mean on any
+    uniform mesh, max |nu| at most the amplitude, and another seed another noise."""
+    for length in (1.0, 0.25):
+        x1 = (np.arange(100) + 0.5) / 100 * length
+        x3 = (np.arange(300) + 0.5) / 300 * length
+        a = scenes.formation_noise(x1, length, 1e-3, 50, seed=3)
+        b = scenes.formation_noise(x3, length, 1e-3, 50, seed=3)
+        np.testing.assert_allclose(b[1::3], a, rtol=0, atol=1e-17)           # mesh independent
+        np.testing.assert_allclose(scenes.formation_noise(x1 + length, length, 1e-3, 50, seed=3), a,
+                                   rtol=0, atol=1e-16)                       # periodic
+        np.testing.assert_allclose(scenes.formation_noise(x1 + 0.3 * length, length, 1e-3, 50, seed=3),
+                                   scenes.formation_noise(x1 + 1.3 * length, length, 1e-3, 50, seed=3),
+                                   rtol=0, atol=1e-16)
+        assert abs(a.mean()) < 1e-17 and abs(b.mean()) < 1e-17 and np.std(a) > 1e-4
+        assert np.abs(b).max() <= 1e-3 * (1 + 1e-12) and np.abs(b).max() > 0.9e-3
+        assert not np.allclose(a, scenes.formation_noise(x1, length, 1e-3, 50, seed=4))
 
 
 def test_formation_rejects_bad_input_before_work():

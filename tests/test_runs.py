@@ -40,8 +40,19 @@ def test_run_writes_fields_with_documented_shapes(tmp_path, monkeypatch):
 
 
 def test_liquid_solid_result_has_stress_and_damage(tmp_path):
+    """The through-flow run saves phi, d and sigma'_xx: the flow has compressed the packing at the
+    outlet (phi < phi0, sigma' < 0 there), sigma' is the law (2.41) of the saved phi and d, and
+    the solid is conserved."""
+    from cavities import physics
+    from cavities.parameters import Parameters
     r = runner.run("liquid-solid", cells=24, t_end=0.01, out=str(tmp_path), progress=False)
     assert set(r.fields) == {"phi", "d", "sigma"}
+    p = Parameters(**r.meta["parameters"])
+    assert r["phi"][-1][-1] < p.phi0 - 0.005 and r["sigma"][-1][-1] < -0.01
+    np.testing.assert_allclose(r["sigma"], physics.effective_stress(r["phi"], r["d"], p), rtol=1e-12, atol=1e-15)
+    assert np.all((r["d"] >= 0) & (r["d"] <= 1))
+    solid = [t["solid"] for t in r.meta["totals"]]
+    assert np.ptp(solid) < 1e-14
 
 
 def test_failed_run_stops_with_message_and_keeps_results(tmp_path):
@@ -89,20 +100,35 @@ def test_an_interrupted_run_saves_what_it_computed(tmp_path, monkeypatch):
     {"Mr": 1.0}, {"Mr": 100.0},
 ])
 def test_extremes_complete_or_fail_clearly_never_nan(set_values, tmp_path):
-    try:
-        r = runner.run("gas-liquid", cells=100, t_end=2e-4, set_values=set_values,
-                       out=str(tmp_path), progress=False)
-    except RunFailed as err:
-        assert "failed" in str(err)
-        r = Result.load(str(tmp_path))
+    """Near the logarithms' singularities and at extreme mobility ratios the gas-liquid run
+    reaches its end time (a failure at t = 0 would save the valid initial state, so reaching
+    t_end is asserted), with phi_g inside (0, 1), the gas conserved to round-off and the free
+    energy falling at every step."""
+    r = runner.run("gas-liquid", cells=100, t_end=2e-4, set_values=set_values, out=str(tmp_path), progress=False)
+    assert r.meta["status"] == "complete" and r.meta["t_reached"] == pytest.approx(2e-4)
+    assert r.meta["stats"]["steps"] >= 20
     f = r["phi_g"]
     assert np.all(np.isfinite(f)) and f.min() > 0 and f.max() < 1
+    gas = [t["gas"] for t in r.meta["totals"]]
+    assert np.ptp(gas) < 1e-14 * max(gas)
+    assert np.all(np.diff(r.series["energy"]) <= 1e-14 * np.abs(r.series["energy"]).max())
 
 
 def test_tiny_theta_through_flow_runs():
-    r = runner.run("liquid-solid", cells=60, t_end=0.2, set_values={"Theta": 1e-6, "Gamma2": 1e-3},
-                   progress=False)
-    assert np.all(np.isfinite(r["phi"])) and r.meta["status"] in ("complete", "steady")
+    """A tensile stiffness of 1e-6 (Theta) runs to the end and is the Theta -> 0 limit: the
+    porosity within 2e-4 of the Theta = 1e-4 run (2e-5 in the compressed packing), where
+    Theta = 0.5 moves it by more than 1e-2."""
+    phi = {}
+    for theta in (1e-6, 1e-4, 0.5):
+        r = runner.run("liquid-solid", cells=60, t_end=0.2, set_values={"Theta": theta, "Gamma2": 1e-3},
+                       progress=False)
+        assert r.meta["status"] in ("complete", "steady") and r.meta["t_reached"] == pytest.approx(0.2)
+        phi[theta] = r["phi"][-1]
+    compressed = phi[1e-6] < r.meta["parameters"]["phi0"]
+    assert compressed.sum() > 30
+    assert np.max(np.abs(phi[1e-6] - phi[1e-4])) < 2e-4
+    assert np.max(np.abs(phi[1e-6] - phi[1e-4])[compressed]) < 5e-5
+    assert np.max(np.abs(phi[1e-6] - phi[0.5])) > 1e-2
 
 
 def test_checkpoint_resume_continues_the_same_trajectory(tmp_path):
@@ -183,6 +209,15 @@ def test_changed_coefficient_changes_the_matrix():
     A2 = s2.matrix.matrix.toarray()
     conv_block = slice(0, cells)
     assert np.abs(A2[conv_block, conv_block] - A1[conv_block, conv_block]).max() > 1e-3
+    # and it is right: the matrix of a model built afresh at the new state
+    fresh = sc.build(sc, sc.domain(cells, o), p, o)
+    fresh.update_old()
+    fresh.S.setValue(np.linspace(0.2, 0.8, cells))
+    fresh.mu.setValue(np.linspace(0.0, 3.0, cells))
+    fresh.update_coefficients()
+    s3 = default_solver()
+    fresh.equation._prepareLinearSystem(var=None, solver=s3, boundaryConditions=(), dt=1e-3)
+    np.testing.assert_allclose(A2, s3.matrix.matrix.toarray(), rtol=1e-13, atol=1e-13)
 
 
 def _cli(*args):
