@@ -37,3 +37,12 @@ def quick_figure_against_reference(fig_id, tmp_path, rel):
     figures.replot(fig_id, base, quick=True)
     assert json.load(open(os.path.join(base, f"{fig_id}.json"))) == summary
     return meta
+
+
+def missing(reason):
+    """A reference file, figure data or optional package is missing: skip the test locally, fail
+    it under CI (``CAVITIES_CI`` set by .ci/run), where everything the project ships or installs
+    must be there, so that a deleted reference cannot turn into a silent skip."""
+    if os.environ.get("CAVITIES_CI"):
+        pytest.fail(f"under CI: {reason}")
+    pytest.skip(reason)

@@ -32,7 +32,7 @@ from cavities import figures, sweep
 from cavities.figures import chapter4 as ch4
 from cavities.analysis import collapse_diagnostics as cd
 from cavities.analysis import toy
-from figure_regression import HERE, compare_nested
+from figure_regression import HERE, compare_nested, missing
 
 REL = 0.02
 #: the committed full-resolution figures and their runs
@@ -149,7 +149,7 @@ def _against_reference(fig_id, summary):
     steps) and the round-off-level ones (solid drift, plateau spread: asserted by physics)."""
     path = os.path.join(HERE, "reference", f"{fig_id}_quick.json")
     if not os.path.exists(path):
-        pytest.skip(f"no {path}: create it from a verified `figures.make({fig_id!r}, out, quick=True)`")
+        missing(f"no {path}: create it from a verified `figures.make({fig_id!r}, out, quick=True)`")
     compare_nested(summary, json.load(open(path)), REL)
 
 
@@ -223,7 +223,7 @@ def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypa
     default grid takes hours): every number of figures/<id>.json to REL."""
     path = os.path.join(PUBLISHED, f"{fig_id}.json")
     if not os.path.exists(path):
-        pytest.skip(f"{fig_id} is not published yet")
+        missing(f"{fig_id} is not published yet")
     ref = json.load(open(path))
     if fig_id == "fig4_7":
         for part, keys in (("a", ("chi_gs", "D", "chi_gsl")), ("b", ("chi_gl", "D", "chi_gs"))):
@@ -246,7 +246,7 @@ def _replot_published(fig_id, tmp_path):
     import shutil
     src = os.path.join(PUBLISHED, "data", fig_id)
     if not (os.path.isdir(src) and os.path.exists(os.path.join(PUBLISHED, f"{fig_id}.json"))):
-        pytest.skip(f"{fig_id} is not published yet (figures/{fig_id}.json and its runs)")
+        missing(f"{fig_id} is not published yet (figures/{fig_id}.json and its runs)")
     shutil.copytree(src, os.path.join(tmp_path, "data", fig_id))
     figures.replot(fig_id, str(tmp_path))
     got = json.load(open(os.path.join(tmp_path, f"{fig_id}.json")))

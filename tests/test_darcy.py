@@ -49,13 +49,15 @@ def test_a_y_invariant_2d_rigid_flow_run_is_the_1d_run():
 
 @pytest.mark.parametrize("cells", [64, (24, 24)])
 def test_the_injected_volume_is_rate_times_time(cells):
-    """Gas in the medium + gas through the outlet = rate x time (to 1e-3 asked; measured 7e-7 in
-    1D, 1e-12 in 2D: the outlet's mobility is the last sweep's, so the sweep tolerance 1e-6)."""
+    """Gas in the medium + gas through the outlet = rate x time, 0.02 (to 2e-5 relative asked;
+    measured 9.2e-6 in 1D, 2.7e-8 on 24^2 (2026-12-23): the outlet's mobility is the last sweep's,
+    so the sweep tolerance 1e-6)."""
     r = runner.run("injection", cells=cells, t_end=0.02, times=(0.0, 0.02), progress=False,
                    set_values={"Gamma_prime": 1e-3, "rate": 1.0})
     b = r.meta["stop_info"]
-    assert b["injected"] == pytest.approx(0.02, rel=1e-12)
-    assert abs(b["error"]) < 1e-5
+    assert r.meta["t_reached"] == pytest.approx(0.02)
+    assert b["gas"] - b["gas_start"] + b["out"] == pytest.approx(1.0 * 0.02, rel=2e-5)
+    assert b["out"] >= 0
     assert b["gas"] - b["gas_start"] > 0.9 * b["injected"]          # most of it is still inside
 
 
@@ -105,8 +107,10 @@ def test_energy_balance_of_an_injection_run():
 def test_a_homogeneous_injection_front_is_a_circle_of_the_mass_balance_radius():
     """In a homogeneous medium the gas fills a disk at the gas-rich binodal: the S = 1/2 front is
     round (its radius varies by under a cell around the centre) and its mean radius is the
-    mass-balance radius sqrt(V/(pi phi (S_b - S_0))) of the injected volume V, within the
-    interface width sqrt(Gamma')."""
+    mass-balance radius sqrt(V/(pi phi (S_b - S_0))) of the injected volume V: the S = 1/2
+    contour lies 2.8e-3 inside it on 40^2 and on 64^2 cells (grid-independent: the diffuse
+    profile's offset, 0.07 of the interface width sqrt(Gamma') = 0.04; 2026-12-23), asserted
+    between 0 and 0.15 sqrt(Gamma') inside."""
     from cavities.analysis.fronts import radial_front
     gamma = 1.6e-3
     r = runner.run("injection", cells=(40, 40), t_end=0.05, times=(0.0, 0.05), progress=False,
@@ -115,7 +119,7 @@ def test_a_homogeneous_injection_front_is_a_circle_of_the_mass_balance_radius():
     b = r.meta["stop_info"]
     front = radial_front(r.x, r["S_g"][-1], r.meta["domain"]["length"], r.meta["domain"]["width"])
     expected = np.sqrt((b["gas"] - b["gas_start"]) / (np.pi * 0.5 * (hi - lo)))
-    assert front["mean"] == pytest.approx(expected, abs=np.sqrt(gamma))
+    assert 0 < expected - front["mean"] < 0.15 * np.sqrt(gamma)
     assert front["std"] < 0.5 / 40
 
 

@@ -26,6 +26,7 @@ from cavities import runner, sweep
 from cavities.figures import Case, Figure, compute
 from cavities.parameters import ParameterError
 from cavities.errors import RunFailed
+from figure_regression import missing
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OK = [Case(f"seed={s}", "gas-liquid", {"seed": s}, cells=50, t_end=2e-5) for s in range(3)]
@@ -304,7 +305,10 @@ def test_a_figure_can_be_filled_in_a_part_at_a_time(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_results(pooled, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    try:
+        import distributed
+    except ImportError:
+        missing("distributed (the test extras install it) is not installed")
     _, ref, _ = pooled
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None, memory_limit="1GiB",
