@@ -23,13 +23,18 @@ def _fresh(code):
 
 def test_every_module_imports_alone_in_a_fresh_process():
     assert "cavities.figures.chapter4" in MODULES and "cavities.analysis.collapse_summary" in MODULES
-    procs = {name: subprocess.Popen([sys.executable, "-c", f"import {name}"], stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.PIPE, text=True) for name in MODULES}
+    import concurrent.futures as cf
+
+    def imports_alone(name):  # four interpreters at a time, not ~40 beside the deadline tests
+        proc = subprocess.run([sys.executable, "-c", f"import {name}"], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True, timeout=300)
+        return name, proc.returncode, proc.stderr
+
     failed = {}
-    for name, proc in procs.items():
-        _, err = proc.communicate(timeout=300)
-        if proc.returncode:
-            failed[name] = err.strip().splitlines()[-1]
+    with cf.ThreadPoolExecutor(max_workers=4) as threads:
+        for name, code, err in threads.map(imports_alone, MODULES):
+            if code:
+                failed[name] = err.strip().splitlines()[-1]
     assert not failed, failed
 
 

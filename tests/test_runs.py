@@ -461,9 +461,12 @@ def test_a_signal_stops_a_run_and_keeps_everything(tmp_path, signame, ignore_sig
     "interrupted", every snapshot so far and the last accepted state on disk."""
     import signal as sig
     proc = _background_run(tmp_path, ignore_sigint)
-    held = _wait_for_snapshots(tmp_path, proc)
-    proc.send_signal(getattr(sig, signame))
-    _, err = proc.communicate(timeout=20)
+    try:
+        held = _wait_for_snapshots(tmp_path, proc)
+        proc.send_signal(getattr(sig, signame))
+        _, err = proc.communicate(timeout=20)
+    finally:  # never leave the run going when the test fails
+        proc.kill()
     assert proc.returncode == 128 + getattr(sig, signame), err
     assert f"interrupted by {signame}" in err
     saved = Result.load(str(tmp_path))
@@ -477,9 +480,12 @@ def test_kill_9_leaves_a_folder_that_loads_with_every_snapshot(tmp_path):
     taken (status "running"), each file whole."""
     import signal as sig
     proc = _background_run(tmp_path)
-    held = _wait_for_snapshots(tmp_path, proc, n=4)
-    proc.send_signal(sig.SIGKILL)
-    proc.communicate(timeout=20)
+    try:
+        held = _wait_for_snapshots(tmp_path, proc, n=4)
+        proc.send_signal(sig.SIGKILL)
+        proc.communicate(timeout=20)
+    finally:
+        proc.kill()
     saved = Result.load(str(tmp_path))
     assert saved.meta["status"] == "running"
     assert len(saved.t) >= held and saved.t[0] == 0.0

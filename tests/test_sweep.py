@@ -94,7 +94,7 @@ def test_parallel_equals_serial_bit_for_bit(pooled, serial):
     # the runs happened in other processes, each well under the 1 GiB budget
     log = json.load(open(os.path.join(out, "sweep.json")))["cases"]
     assert all(e["pid"] != os.getpid() for e in log.values())
-    assert len({e["pid"] for e in log.values()}) == 2
+    assert 1 <= len({e["pid"] for e in log.values()}) <= 2  # the pool's workers (one may take every case)
     assert all(0 < res.peak_rss_mib[n] < sweep.RSS_LIMIT_MIB for n in res)
 
 
@@ -213,13 +213,17 @@ def test_interrupt_keeps_finished_cases_and_resumes(tmp_path, signame):
                       t_end=2e-5) for s in range(4)]
         run_sweep(cases, {out!r}, max_workers=1)
     """)
-    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 40
-    while not os.path.exists(os.path.join(out, "seed=0", "result.json")):
-        assert time.time() < deadline and proc.poll() is None, "first case never finished"
-        time.sleep(0.05)
-    proc.send_signal(getattr(signal, signame))
-    _, err = proc.communicate(timeout=30)
+    proc = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.time() + 40
+        while not os.path.exists(os.path.join(out, "seed=0", "result.json")):
+            assert time.time() < deadline and proc.poll() is None, "first case never finished"
+            time.sleep(0.05)
+        proc.send_signal(getattr(signal, signame))
+        _, err = proc.communicate(timeout=30)
+    finally:  # never leave the sweep or its workers going when the test fails
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode != 0 and "interrupted" in err and f"Interrupted: stopped by {signame}" in err
     assert json.load(open(os.path.join(out, "sweep.json")))["interrupted"]
     finished = [f"seed={s}" for s in range(4) if os.path.exists(os.path.join(out, f"seed={s}", "result.json"))]
