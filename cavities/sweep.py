@@ -151,6 +151,10 @@ def run_case(spec, out):
     from . import runner
     from .errors import RunFailed
 
+    done = _finished_on_disk(spec, out)
+    if done is not None:  # a task run again after its worker died between saving and reporting
+        return {"out": out, "status": done, "message": "", "peak_rss_mib": _peak_rss_mib(), "pid": os.getpid(),
+                "found_on_disk": True}
     partial = out + ".partial"
     shutil.rmtree(partial, ignore_errors=True)
     try:
@@ -165,6 +169,21 @@ def run_case(spec, out):
     _move_into_place(partial, out)
     return {"out": out, "status": status, "message": message,
             "peak_rss_mib": _peak_rss_mib(), "pid": os.getpid()}
+
+
+def _finished_on_disk(spec, out):
+    """The status of a finished run of ``spec``'s settings already in ``out``, or None.  The parent
+    submits only cases it has not found, so this is a task that a scheduler runs again (Dask
+    reruns the tasks of a lost worker, also one that had saved its case but not yet reported it):
+    the case is not computed twice."""
+    try:
+        with open(os.path.join(out, "result.json")) as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    case = Case(os.path.basename(out), spec["scene"], spec["set_values"], spec["cells"], spec["t_end"],
+                spec["times"], spec.get("preset"), spec.get("precision", "double"))
+    return meta["status"] if settings_match(meta, case) else None
 
 
 # -- parent side ------------------------------------------------------------------
@@ -439,7 +458,8 @@ def run_sweep(cases, out_dir, executor=None, max_workers=None, progress=True, re
                 + f"; elapsed {_clock(elapsed)}, ETA {_clock(eta)}")
             if bar is not None:
                 bar.update(1)
-            log[case.name] = {"source": "run", "status": res.meta.get("status"),
+            source = "run (found saved by a lost worker's run)" if info.get("found_on_disk") else "run"
+            log[case.name] = {"source": source, "status": res.meta.get("status"),
                               "message": res.meta.get("message", ""), "wall_time": wall,
                               "peak_rss_mib": rss.get(case.name), "pid": info.get("pid")}
             for dup in copies.get(case.name, ()):

@@ -364,3 +364,20 @@ def test_a_chapter_runs_its_figures_cases_on_one_shared_pool(pooled, tmp_path, m
         figures.chapter_main(2, ["--workers", "2", "--quiet"], out=str(tmp_path))
     assert open(tmp_path / "figC.png").read() == f"{OK[3].name},{twin.name}"
     assert os.path.exists(tmp_path / "figA.png") and not os.path.exists(tmp_path / "figB.png")
+
+
+def test_a_task_run_again_after_its_case_was_saved_does_not_compute_it_twice(tmp_path):
+    """Dask reruns the tasks of a lost worker, also one that had saved its case but not yet
+    reported it: run_case then finds the finished case of the same settings and leaves it; a
+    saved case of other settings is computed again."""
+    case = OK[0]
+    out = str(tmp_path / case.name)
+    first = sweep.run_case(sweep._spec(case), out)
+    assert first["status"] == "complete" and not first.get("found_on_disk")
+    stamp = os.stat(os.path.join(out, "result.npz")).st_mtime_ns
+    again = sweep.run_case(sweep._spec(case), out)
+    assert again["found_on_disk"] and again["status"] == "complete"
+    assert os.stat(os.path.join(out, "result.npz")).st_mtime_ns == stamp
+    other = Case(case.name, case.scene, dict(case.set_values, seed=7), cells=case.cells, t_end=case.t_end)
+    redo = sweep.run_case(sweep._spec(other), out)
+    assert not redo.get("found_on_disk") and os.stat(os.path.join(out, "result.npz")).st_mtime_ns != stamp
