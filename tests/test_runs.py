@@ -509,3 +509,21 @@ def test_a_collapse_result_carries_the_piston_and_the_physical_positions(tmp_pat
     with np.load(str(tmp_path / "result.npz")) as stored:
         assert "delta" in stored.files and "x_phys" not in stored.files
     assert back.geometry["volume"].sum() == pytest.approx(1.0)
+
+
+def test_the_refined_1d_mesh_gives_the_fine_uniform_mesh_result():
+    """refine_dx (Fig 2.5's small Gamma2 cases): cells of 2.5e-3 on [0, 0.3] (the cavity and its
+    interface, 4 per sqrt(Gamma2)) and 5.8e-3 beyond, 240 in all, give the RMS distance from the
+    sharp-interface solution of a uniform 400-cell mesh of 2.5e-3 to 1e-4 (measured 3e-6) and
+    its outlet porosity to 1e-3 (2.3e-4; the coarse part's error), conserving the solid."""
+    from cavities.analysis.sharp_interface import rms_against_sharp
+    runs = {name: runner.run("liquid-solid", progress=False, t_end=5.0, cells=cells, set_values=values)
+            for name, cells, values in (("refined", 120, {"Gamma2": 1e-4, "refine_dx": 2.5e-3}),
+                                        ("uniform", 400, {"Gamma2": 1e-4}))}
+    dx = np.diff(runs["refined"].x)
+    assert len(runs["refined"].x) == 240 and dx.min() == pytest.approx(2.5e-3) and dx.max() > 2 * dx.min()
+    rms = {k: rms_against_sharp(r)[0] for k, r in runs.items()}
+    assert rms["refined"] == pytest.approx(rms["uniform"], rel=1e-4)
+    assert runs["refined"]["phi"][-1][-1] == pytest.approx(runs["uniform"]["phi"][-1][-1], abs=1e-3)
+    for r in runs.values():
+        assert np.ptp([t["solid"] for t in r.meta["totals"]]) < 1e-12
