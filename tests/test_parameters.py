@@ -40,8 +40,12 @@ def test_presets_are_valid_and_immutable():
         p, _ = preset(name)
         with pytest.raises(Exception):
             p.phi0 = 0.3
+    # guards a documented value: the thesis's Fig 3.1 caption (S0 = 0.55, D = 2, chi_gs = 3,
+    # Gamma_i = 1e-4, kappa_c = 1e-4, L_d = 1e-8, phi0 = 0.5, phi* = 0.02, Theta = 1e-4, Mr = 50,
+    # varsigma = 0.1, chi_gl = 3.5, chi_gsl = 0)
     p, opts = preset("fig3_1")
     assert (p.S0, p.D, p.chi_gs, p.Gamma1, p.kappa_c, p.L_d) == (0.55, 2.0, 3.0, 1e-4, 1e-4, 1e-8)
+    assert (p.phi0, p.phi_star, p.Theta, p.Mr, p.varsigma, p.chi_gl, p.chi_gsl) == (0.5, 0.02, 1e-4, 50, 0.1, 3.5, 0)
 
 
 @pytest.mark.parametrize("kwargs, fragment", [

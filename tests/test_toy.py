@@ -8,6 +8,10 @@ from figure_regression import quick_figure_against_reference
 from cavities.analysis import toy
 from cavities.parameters import ParameterError
 
+#: Fig 4.9's dashed line as this project reads the caption (M = 3, phi0 = 0.5, Delta_g^0 = 0.2 as
+#: printed; p_c^e = 0.55 where the caption's 1.5 cannot lie in both panels: the note of
+#: cavities/figures/chapter4.py's Fig 4.9 data), a documented value that
+#: test_settings_defaults_are_fig4_9 guards the calculator's defaults against
 FIG4_9 = dict(M=3.0, p_ce=0.55, delta_g0=0.2, phi0=0.5)
 CASES = [FIG4_9, dict(M=2.0, p_ce=1.5, delta_g0=0.2, phi0=0.5),
          dict(M=20.0, p_ce=0.3, delta_g0=0.1, phi0=0.37)]
