@@ -176,11 +176,10 @@ def _finished_on_disk(spec, out):
     submits only cases it has not found, so this is a task that a scheduler runs again (Dask
     reruns the tasks of a lost worker, also one that had saved its case but not yet reported it):
     the case is not computed twice."""
-    try:
-        with open(os.path.join(out, "result.json")) as fh:
-            meta = json.load(fh)
-    except (OSError, ValueError):
+    saved = _load(out)  # the whole result must read back (not a truncated file), not only its JSON
+    if saved is None:
         return None
+    meta = saved.meta
     case = Case(os.path.basename(out), spec["scene"], spec["set_values"], spec["cells"], spec["t_end"],
                 spec["times"], spec.get("preset"), spec.get("precision", "double"))
     return meta["status"] if settings_match(meta, case) else None

@@ -249,4 +249,4 @@ def test_the_reports_of_committed_runs_are_the_numbers_their_figures_report():
     fig42 = json.load(open(os.path.join(repo, "figures", "fig4_2.json")))
     got = reports.report(Result.load(os.path.join(repo, "figures", "data", "fig4_2", "fig4_2")))
     for k in ("sigma_plat", "S_g_plat", "delta_1", "delta_2", "delta_breakthrough"):
-        assert got[k] == pytest.approx(fig42[k], rel=1e-12, abs=1e-15), k
+        assert got[k] is None if fig42[k] is None else got[k] == pytest.approx(fig42[k], rel=1e-12, abs=1e-15), k
