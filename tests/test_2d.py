@@ -83,14 +83,27 @@ def test_the_command_line_reads_nx_by_ny():
 
 def test_both_lu_solvers_give_the_same_2d_run_to_their_tolerance():
     """lu (COLAMD, partial pivoting) and lu-symmetric (minimum degree on A^T + A, diagonal
-    pivots, refined to the same absolute tolerance): the same steps and fields to 1e-10 on a
-    24 x 24 grid as the noise smooths and separates; an unknown solver name stops the run before any work."""
-    kw = dict(cells=(24, 24), t_end=1e-4, times=(0.0, 1e-4), progress=False, set_values={"Gamma": 4e-3})
+    pivots, refined to the same absolute tolerance): on one fixed step schedule (so the
+    comparison does not hang on an adaptive step count, which round-off can change) the fields
+    agree to 1e-10 on a 24 x 24 grid as the noise smooths and separates; the runner names the
+    solver it used; an unknown solver name stops the run before any work."""
+    from cavities.solvers import default_solver
+    from cavities.stepper import Stepper
+    sc, p, o, cells, _, _ = scenes.setup("gas-liquid", cells=(24, 24), set_values={"Gamma": 4e-3})
+    fields = {}
+    for name in ("lu", "lu-symmetric"):
+        m = sc.build(sc, sc.domain(cells, o), p, o)
+        start = np.array(m.evolved_values()["phi_g"])
+        st = Stepper(m, sc.stepper_options(o).replace(dt0=5e-6, dt_max=5e-6, grow=1.0, time_rtol=None),
+                     solver=default_solver(dim=2, name=name))
+        st.run(1e-4)
+        assert st.stats.steps == 20 and st.stats.rejected == 0
+        fields[name] = np.array(m.evolved_values()["phi_g"])
+    assert np.abs(fields["lu"] - start).max() > 1e-3  # the noise has been reshaped
+    np.testing.assert_allclose(fields["lu-symmetric"], fields["lu"], rtol=0, atol=1e-10)
+    kw = dict(cells=(8, 8), t_end=1e-6, times=(0.0, 1e-6), progress=False, set_values={"Gamma": 4e-2})
     a, b = (runner.run("gas-liquid", solver=name, **kw) for name in ("lu", "lu-symmetric"))
     assert a.meta["solver"] == "LinearLUSolver" and b.meta["solver"] == "SymmetricOrderLUSolver"
-    assert a.meta["stats"]["steps"] == b.meta["stats"]["steps"]
-    assert np.abs(a["phi_g"][-1] - a["phi_g"][0]).max() > 1e-3  # the noise has been reshaped
-    np.testing.assert_allclose(a["phi_g"], b["phi_g"], rtol=0, atol=1e-10)
     with pytest.raises(ParameterError, match="solver = .umfpack. is not allowed; allowed: lu, lu-symmetric, schur-amg"):
         runner.run("gas-liquid", solver="umfpack", **kw)
 
