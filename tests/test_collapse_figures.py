@@ -170,6 +170,9 @@ def test_fig4_2_quick(tmp_path):  # one quick collapse run, about 1 min (the oth
     assert s["sigma_plat_spread"] < 0.05 * s["sigma_plat"]
     assert panels[3]["Delta_g"] < panels[2]["Delta_g"] and panels[3]["B"] > panels[2]["B"]
     assert abs(s["solid_drift"]) < 1e-8
+    # the fresh run's plateau is the free energy's three-state coexistence (an independent
+    # computation, analysis.coexistence), not only the snapshot's number
+    _agrees_with_coexistence([s])
     _against_reference("fig4_2", s)
 
 
