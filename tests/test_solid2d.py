@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from cavities import domains, physics, scenes
+from cavities import domains, linalg, physics, scenes
 from cavities.errors import InadmissibleState
 from cavities.models import LiquidSolid2DModel, LiquidSolidModel
 from cavities.parameters import ParameterError
@@ -297,3 +297,31 @@ def test_a_homogeneous_deformation_is_in_equilibrium_with_the_neo_hookean_stress
     Xf = model._X()
     wall = (I == 0) | (I == g.nx)
     assert np.max(np.abs(Xf[:, wall])) > 1e-3 and np.max(np.abs(Xf[:, (I > 1) & (I < g.nx - 1)])) < 1e-13
+
+
+def test_square_grids_use_the_symmetric_ordering_and_get_the_colamd_run(monkeypatch):
+    """From 8 cells across y the extended Newton system is factored with the minimum-degree
+    ordering of A^T + A and diagonal pivots (half the wall time at 32^2): on a 12 x 12 grid the
+    same steps and sweeps as with COLAMD, the fields to round-off (measured 9e-14 at 16^2)."""
+    used = {}
+    real = linalg.symmetric_order_lu
+
+    def counting(M):
+        used["symmetric"] = used.get("symmetric", 0) + 1
+        return real(M)
+
+    runs = {}
+    for label, from_ny in (("colamd", 10**6), ("symmetric", 8)):
+        monkeypatch.setattr(LiquidSolid2DModel, "SYMMETRIC_ORDER_FROM_NY", from_ny)
+        monkeypatch.setattr(linalg, "symmetric_order_lu", counting)
+        sc, params, options, cells, _, _ = scenes.setup("liquid-solid", cells=(12, 12),
+                                                        set_values={"Gamma2": (2.0 / 12) ** 2})
+        model = sc.build(sc, sc.domain(cells, options), params, options)
+        st = Stepper(model, sc.stepper_options(options).replace(dt0=1e-4, dt_max=1e-4, time_rtol=None, grow=1.0,
+                                                               max_change=1.0, tol=1e-10))
+        st.run(5e-4)
+        runs[label] = (np.array(model.phi.value), model.u.copy(), st.stats.steps, st.stats.sweeps)
+    assert used["symmetric"] == runs["symmetric"][3] >= 5  # every sweep of the second run, none of the first
+    assert runs["colamd"][2:] == runs["symmetric"][2:]
+    np.testing.assert_allclose(runs["symmetric"][0], runs["colamd"][0], rtol=0, atol=1e-11)
+    np.testing.assert_allclose(runs["symmetric"][1], runs["colamd"][1], rtol=0, atol=1e-11)

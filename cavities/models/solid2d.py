@@ -39,7 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from .. import physics
+from .. import linalg, physics
 from ..errors import InadmissibleState
 from ..mechanics.cell import CellEnergy, deformation, shape_stretch
 from ..parameters import ParameterError
@@ -278,6 +278,30 @@ class LiquidSolid2DModel(Model):
         vals = np.moveaxis(values, 0, -1).ravel()
         return sp.csr_matrix((vals, (rows, cols)), shape=(n_rows * N, n_cols * N))
 
+    #: grids with at least this many cells across y are solved with the minimum-degree ordering
+    #: of A^T + A and diagonal pivots (linalg.symmetric_order_lu): at 32^2 and 64^2 it fills
+    #: 0.7 times COLAMD's entries and factors 1.5-2.2 times faster (docs/performance.md, "The 2D
+    #: solid on square grids"); the quasi-1D N x 3 strips keep COLAMD, whose fill is small there
+    SYMMETRIC_ORDER_FROM_NY = 8
+
+    def _lu_solve(self, M, rhs):
+        """The extended Newton system's solution by LU: COLAMD with partial pivoting on strips
+        narrower than :attr:`SYMMETRIC_ORDER_FROM_NY`, else the symmetric ordering with
+        diagonal pivots and two refinement steps, and COLAMD where that meets a zero pivot or
+        leaves a residual above 1e-10 of the right-hand side."""
+        if self.grid.ny < self.SYMMETRIC_ORDER_FROM_NY:
+            return splu(M).solve(rhs)
+        try:
+            lu = linalg.symmetric_order_lu(M)
+            sol = lu.solve(rhs)
+            for _ in range(2):
+                sol = sol + lu.solve(rhs - M @ sol)
+        except RuntimeError:  # a zero pivot
+            return splu(M).solve(rhs)
+        if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - M @ sol)) > 1e-10 * max(np.max(np.abs(rhs)), 1e-300):
+            return splu(M).solve(rhs)
+        return sol
+
     def _solve_extended(self, A, x, b):
         """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
         g, ops = self.grid, self._operators()
@@ -379,7 +403,7 @@ class LiquidSolid2DModel(Model):
         add_cols = top - row(A, Z(3 * N, N + nf + 2 * nV))
         rhs_top = b + add_cols @ x_star - np.concatenate([r_phi_add, np.zeros(2 * N)])
         rhs_hand = hand @ x_star - np.concatenate([r_mu, r_v, r_u])
-        sol = splu(M).solve(np.concatenate([rhs_top, rhs_hand]))
+        sol = self._lu_solve(M, np.concatenate([rhs_top, rhs_hand]))
         self.mu = sol[3 * N:4 * N]
         vnew = np.zeros(nF)
         vnew[free] = sol[4 * N:4 * N + nf]
