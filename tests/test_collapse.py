@@ -326,3 +326,35 @@ def test_short_collapse_pre_invasion(short_collapse):
     w_g = p.Mr * a / (p.Mr * a + b - a)
     lost = np.sum(0.5 * (w_g[1:] + w_g[:-1]) * np.diff(delta))
     assert 0 < gas[0] - gas[-1] == pytest.approx(lost, rel=0.1) and lost < 0.01 * gas[0]
+
+
+def test_a_piston_cycle_before_the_invasion_is_reversible():
+    """The piston advanced to delta = 0.1 (before the invasion: Fig 4.2's delta_1 is about 0.2)
+    and retracted to 0 at the same speed, simulated at the scene's resolution (about 12 s):
+    the cavity is only squeezed elastically (§4.2's reversible case), so on the way back the
+    confining stress retraces the advance to 1.5 % of its range and the cavity size to 1.5 % of
+    itself (measured 0.9 % and 0.9 %: the packing relaxes a little behind the piston), the
+    cavity ends at its initial size to 1.5 % and the stress near zero, the advance stiffens at
+    the uniaxial rate 2/(D (1 - Delta_g)) of (4.16) (to 25 %, as the quick Fig 4.2), and the
+    solid and the gas are kept."""
+    r = runner.run("collapse", set_values={"delta_star": 0.1, "retract_to": 0.0}, progress=False)
+    assert r.meta["status"] == "complete"
+    diag = cd.diagnose_collapse(r)
+    d = np.array([s.delta for s in diag.states])
+    size = np.array([s.cavity_size for s in diag.states])
+    sigma = np.array([s.sigma_bar for s in diag.states])
+    top = int(np.argmax(d))
+    assert d[top] == pytest.approx(0.1) and d[-1] == pytest.approx(0.0, abs=1e-12) and 5 < top < len(d) - 5
+    back_d, back_sigma, back_size = d[top:][::-1], sigma[top:][::-1], size[top:][::-1]
+    sigma_range, size_range = np.ptp(sigma), np.ptp(size)
+    assert sigma_range > 0.3 and size_range > 0.005
+    assert np.max(np.abs(np.interp(d[:top + 1], back_d, back_sigma) - sigma[:top + 1])) < 0.015 * sigma_range
+    assert np.max(np.abs(np.interp(d[:top + 1], back_d, back_size) - size[:top + 1])) < 0.015 * size[0]
+    assert size[-1] == pytest.approx(size[0], rel=0.015) and abs(sigma[-1]) < 0.015 * sigma_range
+    p = r.meta["parameters"]
+    advance = (d[:top + 1] >= 0.03)
+    slope = np.polyfit(d[:top + 1][advance], sigma[:top + 1][advance], 1)[0]
+    assert slope == pytest.approx(2.0 / (p["D"] * (1.0 - size[0])), rel=0.25)
+    solid = [t["solid"] for t in r.meta["totals"]]
+    gas = [t["gas"] for t in r.meta["totals"]]
+    assert np.ptp(solid) < 1e-10 and abs(gas[-1] - gas[0]) < 2e-3 * gas[0]
