@@ -209,7 +209,7 @@ def test_interrupt_keeps_finished_cases_and_resumes(tmp_path, signame):
         sys.path.insert(0, {REPO!r})
         from cavities.figures import Case
         from cavities.sweep import run_sweep
-        cases = [Case(f"seed={{s}}", "gas-liquid", {{"seed": s, "dt_max": 1e-5 if s == 0 else 2e-7}}, cells=50,
+        cases = [Case(f"seed={{s}}", "gas-liquid", {{"seed": s, "dt_max": 1e-5 if s == 0 else 5e-8}}, cells=50,
                       t_end=2e-5) for s in range(4)]
         run_sweep(cases, {out!r}, max_workers=1)
     """)
@@ -229,8 +229,9 @@ def test_interrupt_keeps_finished_cases_and_resumes(tmp_path, signame):
     finished = [f"seed={s}" for s in range(4) if os.path.exists(os.path.join(out, f"seed={s}", "result.json"))]
     assert "seed=0" in finished and len(finished) < 4
     resumed = InProcess()
-    # the later cases take small steps (seconds each), so the interrupt arrives while they run
-    res = sweep.run_sweep([Case(f"seed={s}", "gas-liquid", {"seed": s, "dt_max": 1e-5 if s == 0 else 2e-7},
+    # the later cases take small steps (400, 2-3 s each: with 100 a loaded CI finished all three
+    # before the interrupt took effect), so the interrupt arrives while they run
+    res = sweep.run_sweep([Case(f"seed={s}", "gas-liquid", {"seed": s, "dt_max": 1e-5 if s == 0 else 5e-8},
                                 cells=50, t_end=2e-5) for s in range(4)], out, executor=resumed, progress=False)
     assert sorted(resumed.submitted + finished) == [f"seed={s}" for s in range(4)]
     assert res.cached == finished and not res.failed
