@@ -163,11 +163,8 @@ class NeoHookean:
 
     @staticmethod
     def _cofactor(F):
-        """dJ/dF = J F^-T of a 2x2 F."""
-        cof = np.empty_like(F)
-        cof[..., 0, 0], cof[..., 0, 1] = F[..., 1, 1], -F[..., 1, 0]
-        cof[..., 1, 0], cof[..., 1, 1] = -F[..., 0, 1], F[..., 0, 0]
-        return cof
+        """dJ/dF = J F^-T of a 2x2 F: the transposed adjugate."""
+        return np.swapaxes(adjugate(F), -1, -2)
 
     def energies(self, F):
         """(W^+, W^-) of the in-plane deformation gradients F (..., 2, 2), plane strain."""
@@ -241,6 +238,15 @@ class NeoHookean:
         g = np.asarray(g, float)[..., None, None]
         J = np.linalg.det(F)[..., None, None]
         return (g * P_plus + P_minus) @ np.swapaxes(F, -1, -2) / J
+
+
+def adjugate(A):
+    """adj(A) of 2x2 matrices (..., 2, 2): A adj(A) = det(A) I."""
+    A = np.asarray(A)
+    out = np.empty_like(A)
+    out[..., 0, 0], out[..., 0, 1] = A[..., 1, 1], -A[..., 0, 1]
+    out[..., 1, 0], out[..., 1, 1] = -A[..., 1, 0], A[..., 0, 0]
+    return out
 
 
 def skeleton(params) -> NeoHookean:

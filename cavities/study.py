@@ -164,8 +164,7 @@ def run_study(scene, grid, out, set_values=None, preset=None, cells=None, t_end=
                         retry_failed=retry_failed or overwrite)
     rows = table(results, values)
     write_csv(rows, os.path.join(out, "study.csv"))
-    axes = list(grid) + (["seed"] if repeat else [])
-    plot(rows, list(grid), scene, os.path.join(out, "study.png"), repeated="seed" in axes)
+    plot(rows, list(grid), scene, os.path.join(out, "study.png"), repeated=bool(repeat))
     return rows
 
 
@@ -220,9 +219,8 @@ def plot(rows, axes, scene, png, repeated=False):
     fig, ax = plt.subplots(figsize=(6, 4.5))
     first = list(dict.fromkeys(row[axes[0]] for row in rows))
     if len(axes) == 1:
-        means = [np.nanmean([number(r) for r in rows if r[axes[0]] == v] or [np.nan]) for v in first]
-        lo = [np.nanmin([number(r) for r in rows if r[axes[0]] == v] or [np.nan]) for v in first]
-        hi = [np.nanmax([number(r) for r in rows if r[axes[0]] == v] or [np.nan]) for v in first]
+        groups = [[number(r) for r in rows if r[axes[0]] == v] for v in first]
+        means, lo, hi = ([f(g) for g in groups] for f in (np.nanmean, np.nanmin, np.nanmax))
         numeric = all(isinstance(v, (int, float)) for v in first)
         xs = first if numeric else range(len(first))
         ax.plot(xs, means, "o-", color="k")

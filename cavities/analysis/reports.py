@@ -44,13 +44,12 @@ def _collapse(r):
 
 
 def _gas_liquid(r):
-    phi_g = r["phi_g"][-1]
     if r.meta["domain"].get("dim", 1) == 2:
         from .coarsening import domain_sizes
         _, size = domain_sizes(r)
         return {"domain_size": _finite(size[-1])}
     from .diagnostics import true_runs
-    runs = true_runs(phi_g > 0.5, periodic=True)
+    runs = true_runs(r["phi_g"][-1] > 0.5, periodic=True)
     length = r.meta["domain"]["length"]
     return {"domains": len(runs), "domain_size": length / len(runs) if runs else None}
 

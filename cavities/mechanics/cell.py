@@ -19,19 +19,13 @@ from __future__ import annotations
 import numpy as np
 
 from .. import physics
+from ..physics import adjugate
 
 #: d adj(G)/dG and d cof(G)/dG of a 2x2 G (both linear in G): adj = [[G11, -G01], [-G10, G00]],
 #: cof = adj^T = d det G/dG
 _ADJ = np.zeros((2, 2, 2, 2))
 _ADJ[0, 0, 1, 1], _ADJ[0, 1, 0, 1], _ADJ[1, 0, 1, 0], _ADJ[1, 1, 0, 0] = 1.0, -1.0, -1.0, 1.0
 _COF = np.transpose(_ADJ, (1, 0, 2, 3))
-
-
-def adjugate(G):
-    out = np.empty_like(G)
-    out[..., 0, 0], out[..., 0, 1] = G[..., 1, 1], -G[..., 0, 1]
-    out[..., 1, 0], out[..., 1, 1] = -G[..., 1, 0], G[..., 0, 0]
-    return out
 
 
 def deformation(J, G):
