@@ -41,7 +41,7 @@ from scipy.sparse.linalg import splu
 
 from .. import linalg, physics
 from ..errors import InadmissibleState
-from ..mechanics.cell import CellEnergy, deformation, shape_stretch
+from ..mechanics.cell import CellEnergy, deformation
 from ..parameters import ParameterError
 from ..terms import couple
 from .base import GradientEnergy, Model
@@ -81,10 +81,10 @@ class LiquidSolid2DModel(Model):
     fractions = ("phi",)
     rate_limited = ("phi",)
 
-    def __init__(self, domain, params, options, phi_init, d_init=None):
+    def __init__(self, domain, params, options, phi_init, d_init=None, walls=None):
         if not hasattr(domain, "staggered"):
-            raise ParameterError(f"the 2D solid needs a rectangular grid with a staggered layout (a strip); "
-                                 f"got a {domain.kind} domain")
+            raise ParameterError(f"the 2D solid needs a logically rectangular grid with a staggered layout (a strip "
+                                 f"or an annulus); got a {domain.kind} domain")
         super().__init__(domain, params, options)
         self.grid = g = domain.staggered
         self.mixing = float(options.get("mixing", 0.0))
@@ -103,18 +103,16 @@ class LiquidSolid2DModel(Model):
         self._u_history = np.zeros_like(self.u)
         self.free = np.flatnonzero(~g.boundary_faces)
         self.interior = ~g.boundary_faces
-        # the vertices that do not move: the right side (x = L), where the permeable wall holds
-        # the packing (no slip; without it a periodic strip could slide rigidly along y)
-        I, _ = g.vertex_IJ
-        self.held = I == g.nx
+        # the vertices that do not move and the liquid's normal flux through the boundary faces
+        walls = domain.walls(params, options) if walls is None else walls
+        self.held = np.asarray(walls.held, bool)
         self._Rv = tuple(sp.diags((~self.held).astype(float)) @ R for R in g.vertex_velocity)
-        # the liquid through the sides: w = Q0 on the x-boundary faces (in at x = 0, out at x = L)
-        self.w_boundary = np.where(g.boundary_faces & (g.face_normal_axis == 0), params.Q0, 0.0)
+        self.w_boundary = np.where(g.boundary_faces, walls.flux, 0.0)
         self._fipy_faces = g.fipy_faces(self.mesh)
         # the damping of the face-velocity pattern the vertices cannot see (see _stabilised)
         self.stabilisation = float(options.get("stabilisation", self.STABILISATION))
         S = g.velocity_defect
-        self._S_damping = (self.stabilisation * g.cell_volume) * (S.T @ S).tocsr()
+        self._S_damping = (S.T @ sp.diags(self.stabilisation * g.face_volumes) @ S).tocsr()
         self._update_cells()
         self._newton_coefficients({"mu_p": ("phi", "d")})
         self.gradient_energy = GradientEnergy(self.mesh, params, {("phi", "phi"): params.Gamma2})
@@ -148,12 +146,8 @@ class LiquidSolid2DModel(Model):
         self._cells = self.cell.evaluate(phi, G, d)
         g = self.grid
         Gf = self._face_G(G)
-        bx, dbx = shape_stretch(Gf, 0)
-        by, dby = shape_stretch(Gf, 1)
-        xf = g.face_normal_axis == 0
         self._Gf = Gf
-        self._b_nn = np.where(xf, bx, by)
-        self._db_nn = np.where(xf[:, None, None], dbx, dby)
+        self._b_nn, self._db_nn = g.normal_stretch(Gf)
 
     def _local_potentials(self):
         self._update_cells()
@@ -219,7 +213,7 @@ class LiquidSolid2DModel(Model):
 
     def _X(self):
         """X = dE/du at the vertices (2, nV): the elastic part and the damage-gradient part."""
-        g, V = self.grid, self.grid.cell_volume
+        g, V = self.grid, self.grid.cell_volumes
         cg = g.cell_gradient_of_vertices
         grad = self._cells["grad"]
         X = np.zeros((2, g.nvertices))
@@ -237,7 +231,7 @@ class LiquidSolid2DModel(Model):
         if kl == 0.0:
             return out
         Dd = g.gradient @ np.asarray(self.d.value)
-        w = kl * g.face_areas * g.face_distances * Dd**2 * self.interior
+        w = kl * g.face_volumes * Dd**2 * self.interior
         cg = g.cell_gradient_of_vertices
         for a in range(2):
             for b in range(2):
@@ -258,12 +252,12 @@ class LiquidSolid2DModel(Model):
             Gmap = sp.bmat([[cg[0], Z], [cg[1], Z], [Z, cg[0]], [Z, cg[1]]], format="csr")
             Sfree = sp.identity(g.nfaces, format="csr")[:, self.free]
             R = sp.vstack([self._Rv[0] @ Sfree, self._Rv[1] @ Sfree], format="csr")
-            V = g.cell_volume
+            V = sp.diags(g.cell_volumes)
             keep = sp.diags(np.r_[0.0, np.ones(N - 1)])
             pin = sp.csr_matrix(([1.0], ([0], [0])), shape=(N, N))
             self._ops = dict(Gmap=Gmap, GmapT=Gmap.T.tocsr(), Sfree=Sfree, R=R, RT=R.T.tocsr(),
-                             J_mu_v=(keep @ (V * (g.divergence @ Sfree))).tocsr(),
-                             J_v_mu=(-(Sfree.T @ g.divergence.T) * V).tocsr(),
+                             J_mu_v=(keep @ (V @ (g.divergence @ Sfree))).tocsr(),
+                             J_v_mu=(-(Sfree.T @ g.divergence.T) @ V).tocsr(),
                              SfDvT=(Sfree.T @ g.divergence.T).tocsr(),
                              J_v_v=(Sfree.T @ self._S_damping @ Sfree).tocsr(), keep=keep, pin=pin)
         return self._ops
@@ -306,7 +300,8 @@ class LiquidSolid2DModel(Model):
         """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
         g, ops = self.grid, self._operators()
         N, nF, nV = g.ncells, g.nfaces, g.nvertices
-        V = g.cell_volume
+        V, Vu = g.cell_volumes, g.vertex_row_scale
+        Vd, Vc = sp.diags(V), V[:, None, None]
         phi = np.asarray(self.phi.value)
         mu_p = np.asarray(self.mu_p.value)
         d = np.asarray(self.d.value)
@@ -344,15 +339,15 @@ class LiquidSolid2DModel(Model):
         history = np.concatenate([self._u_history[0], self._u_history[1]])
         u_old = np.concatenate([self.u_old[0], self.u_old[1]])
         advect = np.concatenate([sum(vv2[a] * grad_u[a][bb] for a in range(2)) for bb in range(2)])
-        r_u = V * (wt * (u_flat - u_old) / dt - history - vv + advect)
+        r_u = Vu * (wt * (u_flat - u_old) / dt - history - vv + advect)
         # -- Jacobian blocks --------------------------------------------------------------------
         Z = lambda m, n: sp.csr_matrix((m, n))
         nf = len(free)
         # phi rows (FiPy's): couplings to phi (through phi_s,f) and v
-        J_phi_phi = V * (Dv @ diag(v) @ Avg)
-        J_phi_v = -V * (Dv @ diag(phi_s_f) @ Sfree)
+        J_phi_phi = Vd @ (Dv @ diag(v) @ Avg)
+        J_phi_v = -Vd @ (Dv @ diag(phi_s_f) @ Sfree)
         # mu_p rows: d(V h)/du, h = de/dphi (FiPy's sign), through G = I - Gmap u
-        J_mup_u = self._cell_blocks(V * hess[:, None, 0, 1:5], 1, 4, N) @ Gmap
+        J_mup_u = self._cell_blocks(Vc * hess[:, None, 0, 1:5], 1, 4, N) @ Gmap
         # d rows: the shape part of W^+ and of the reference-frame gradient term: the damage
         # equation is (2/kappa_c) dE/dd per cell, so its u-derivative is the transpose of
         # d(dE_dgrad/du)/dd
@@ -364,16 +359,16 @@ class LiquidSolid2DModel(Model):
         J_d_u = J_d_u + (2.0 / params.kappa_c) * sp.hstack([dXd_dd[0].T, dXd_dd[1].T])
         # mu rows
         keep, pin = ops["keep"], ops["pin"]
-        J_mu_phi = keep @ (-V * (Dv @ diag(Gmu * interior) @ Avg))
-        J_mu_mu = keep @ (-V * (Dv @ diag(k_f * interior) @ Grad)) + pin
+        J_mu_phi = keep @ (-Vd @ (Dv @ diag(Gmu * interior) @ Avg))
+        J_mu_mu = keep @ (-Vd @ (Dv @ diag(k_f * interior) @ Grad)) + pin
         J_mu_v = ops["J_mu_v"]
         # v rows: the force on each free face; X = -Gmap^T (V de/dG)
-        H_GG = self._cell_blocks(V * hess[:, 1:5, 1:5], 4, 4, N)
+        H_GG = self._cell_blocks(Vc * hess[:, 1:5, 1:5], 4, 4, N)
         dX_du = (GmapT @ H_GG @ Gmap).tocsr()                  # (2nV x 2nV)
-        dX_dphi = -(GmapT @ self._cell_blocks(V * hess[:, 1:5, None, 0], 4, 1, N))
-        dX_dd = -(GmapT @ self._cell_blocks(V * hess[:, 1:5, None, 5], 4, 1, N))
+        dX_dphi = -(GmapT @ self._cell_blocks(Vc * hess[:, 1:5, None, 0], 4, 1, N))
+        dX_dd = -(GmapT @ self._cell_blocks(Vc * hess[:, 1:5, None, 5], 4, 1, N))
         dX_dd = dX_dd + sp.vstack(dXd_dd)
-        J_v_mup = (Sfree.T @ diag(phi_s_f) @ Dv.T) * V
+        J_v_mup = (Sfree.T @ diag(phi_s_f) @ Dv.T) @ Vd
         J_v_phi = -(Sfree.T @ diag(Dv.T @ (V * mu_p)) @ Avg) + RT @ (DXI @ dX_dphi)
         J_v_d = RT @ (DXI @ dX_dd)
         # d(d_a xi_b)/du_b2 = -delta_b,b2 VG[a]: the rows a, columns b2 of -diag(X_b2) VG[a]
@@ -384,11 +379,11 @@ class LiquidSolid2DModel(Model):
         # u rows: V [wt/dt u - R v + (R v . grad) u]
         adv = sp.bmat([[diag(vv2[0]) @ VG[0] + diag(vv2[1]) @ VG[1], None],
                        [None, diag(vv2[0]) @ VG[0] + diag(vv2[1]) @ VG[1]]], format="csr")
-        J_u_u = V * ((wt / dt) * sp.identity(2 * nV, format="csr") + adv)
+        J_u_u = Vu * ((wt / dt) * sp.identity(2 * nV, format="csr") + adv)
         # d/dv of -R v + (R v . grad) u: rows bb, through the vertex velocity component a
         GU = sp.bmat([[diag(grad_u[0][0]), diag(grad_u[1][0])], [diag(grad_u[0][1]), diag(grad_u[1][1])]],
                      format="csr")
-        J_u_v = V * ((GU - sp.identity(2 * nV, format="csr")) @ R)
+        J_u_v = Vu * ((GU - sp.identity(2 * nV, format="csr")) @ R)
         # -- the whole system ------------------------------------------------------------------------
         Aphi = A[:N], A[N:2 * N], A[2 * N:]
         row = lambda *blocks: sp.hstack(blocks, format="csr")
@@ -421,7 +416,7 @@ class LiquidSolid2DModel(Model):
             return [sp.csr_matrix((g.nvertices, N))] * 2
         Dd = g.gradient @ np.asarray(self.d.value)
         cg = g.cell_gradient_of_vertices
-        w = 2.0 * kl * g.face_areas * g.face_distances * Dd * self.interior
+        w = 2.0 * kl * g.face_volumes * Dd * self.interior
         return [-sum(cg[bb].T @ g.face_average.T @ sp.diags(w * self._db_nn[:, a, bb]) @ g.gradient for bb in range(2))
                 for a in range(2)]
 
@@ -435,13 +430,11 @@ class LiquidSolid2DModel(Model):
     def energy(self):
         g, params = self.grid, self.params
         phi, d = np.asarray(self.phi.value), np.asarray(self.d.value)
-        local = float(np.sum(g.cell_volume * self._cells_now()["e"]))
+        local = float(np.sum(g.cell_volumes * self._cells_now()["e"]))
         grad = self.gradient_energy.energy({"phi": phi})
-        Gf = self._face_G(self._G())
-        xf = g.face_normal_axis == 0
-        b_nn = np.where(xf, shape_stretch(Gf, 0)[0], shape_stretch(Gf, 1)[0])
+        b_nn = g.normal_stretch(self._face_G(self._G()))[0]
         Dd = g.gradient @ d
-        dgrad = params.kappa_c * params.L_d * float(np.sum(g.face_areas * g.face_distances * b_nn * Dd**2 * self.interior))
+        dgrad = params.kappa_c * params.L_d * float(np.sum(g.face_volumes * b_nn * Dd**2 * self.interior))
         return local + grad + dgrad
 
     def dissipation(self):
@@ -450,21 +443,18 @@ class LiquidSolid2DModel(Model):
         g = self.grid
         k_f = g.face_average @ np.asarray(self.phi.value)
         Gmu = g.gradient @ self.mu
-        darcy = float(np.sum(g.face_areas * g.face_distances * k_f * Gmu**2 * self.interior))
+        darcy = float(np.sum(g.face_volumes * k_f * Gmu**2 * self.interior))
         return darcy + float(self.v @ (self._S_damping @ self.v))
 
     def boundary_power(self):
-        """The work of the liquid driven through the sides: A Q0 (mu at x = 0 - mu at x = L),
-        summed over the boundary faces (the liquid enters and leaves at its potential)."""
+        """The work of the liquid driven through the boundary: sum_f A w mu over the faces where
+        it enters minus the same where it leaves (the liquid enters and leaves at its cell's
+        potential; w is the flux along the face's normal, which points into the domain on the
+        lower faces and out of it on the upper ones)."""
         g = self.grid
-        minus, plus = g.face_cells
-        bnd = g.boundary_faces & (g.face_normal_axis == 0)
-        I, _ = g.xface_Ij
-        left = bnd[:g.nxfaces] & (I == 0)
-        right = bnd[:g.nxfaces] & (I == g.nx)
-        A = g.face_areas[:g.nxfaces]
-        w = self.w_boundary[:g.nxfaces]
-        return float(np.sum((A * w * self.mu[plus[:g.nxfaces]])[left]) - np.sum((A * w * self.mu[minus[:g.nxfaces]])[right]))
+        minus, _ = g.face_cells   # the one cell of a boundary face
+        sign = np.where(g.lower_boundary_faces, 1.0, -1.0) * g.boundary_faces
+        return float(np.sum(sign * g.face_areas * self.w_boundary * self.mu[minus]))
 
     def stresses(self):
         """The effective stress (A.31) of every cell (N, 2, 2)."""
