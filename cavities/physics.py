@@ -96,21 +96,29 @@ class NeoHookean:
         return np.where(J < 1.0, self.energy_1d(J), 0.0)
 
     # -- principal stretches, no split: F = diag(l1, l2, 1) (axisymmetric plane strain) ---------
-    def principal_stress(self, l1, l2):
-        """The undamaged effective (Cauchy) stresses (sigma'_1, sigma'_2) along the principal
-        stretches l1, l2 in plane strain: sigma'_i = [G (l_i^2 - 1) + Lambda log J]/J, J = l1 l2
-        (A.31) with W of (A.1); l2 = 1 is :meth:`stress_1d`."""
+    def principal_stress(self, l1, l2, g=1.0):
+        """The effective (Cauchy) stresses (sigma'_1, sigma'_2) along the principal stretches l1,
+        l2 in plane strain: sigma'_i = [G (l_i^2 - 1) + Lambda log J]/J, J = l1 l2 (A.31) with W of
+        (A.1); l2 = 1 is :meth:`stress_1d`.  With a degradation g < 1, the split (A.2)-(A.7): the
+        tensile parts (a stretch l_i > 1, the volume J > 1) carry g times their stress, the
+        compressive ones all of theirs (:meth:`cauchy` for a diagonal F)."""
         J = l1 * l2
-        vol = self.Lambda * np.log(J)
-        return (self.G * (l1 * l1 - 1.0) + vol) / J, (self.G * (l2 * l2 - 1.0) + vol) / J
+        gv = np.where(J > 1.0, g, 1.0) if np.any(np.asarray(g) != 1.0) else 1.0
+        vol = gv * self.Lambda * np.log(J)
+        g1, g2 = (np.where(l1 > 1.0, g, 1.0), np.where(l2 > 1.0, g, 1.0)) if np.any(np.asarray(g) != 1.0) else (1.0, 1.0)
+        return (g1 * self.G * (l1 * l1 - 1.0) + vol) / J, (g2 * self.G * (l2 * l2 - 1.0) + vol) / J
 
-    def principal_stress_derivatives(self, l1, l2):
+    def principal_stress_derivatives(self, l1, l2, g=1.0):
         """(d sigma'_1/d l1, d sigma'_1/d l2) of :meth:`principal_stress` (by symmetry
-        d sigma'_2/d l2, d sigma'_2/d l1 swap the arguments)."""
+        d sigma'_2/d l2, d sigma'_2/d l1 swap the arguments); one-sided where a stretch or the
+        volume sits at the split's switch."""
         J = l1 * l2
-        tau1 = self.G * (l1 * l1 - 1.0) + self.Lambda * np.log(J)
-        return ((2.0 * self.G * l1 + self.Lambda / l1) / J - tau1 * l2 / J**2,
-                (self.Lambda / l2) / J - tau1 * l1 / J**2)
+        degraded = np.any(np.asarray(g) != 1.0)
+        gv = np.where(J > 1.0, g, 1.0) if degraded else 1.0
+        g1 = np.where(l1 > 1.0, g, 1.0) if degraded else 1.0
+        tau1 = g1 * self.G * (l1 * l1 - 1.0) + gv * self.Lambda * np.log(J)
+        return ((2.0 * g1 * self.G * l1 + gv * self.Lambda / l1) / J - tau1 * l2 / J**2,
+                (gv * self.Lambda / l2) / J - tau1 * l1 / J**2)
 
     # -- plane strain: F (..., 2, 2), lambda_3 = 1 (A.1)-(A.7), (A.31) --------------------------
     @staticmethod

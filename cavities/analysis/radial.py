@@ -64,6 +64,8 @@ class RadialSolution:
     outer_radius: float
     inner: str
     edge_tension: float
+    #: the tensile stresses' factor: 1 undamaged, Theta for the fully damaged packing (``damaged``)
+    degradation: float
     _ode: object  # solve_ivp's dense output in R of (u = r - R, lambda_r, p)
     _p_shift: float
 
@@ -80,7 +82,7 @@ class RadialSolution:
         r = R + u
         lam_t = r / R
         J = lam_r * lam_t
-        s_r, s_t = physics.skeleton(self.params).principal_stress(lam_r, lam_t)
+        s_r, s_t = physics.skeleton(self.params).principal_stress(lam_r, lam_t, self.degradation)
         return dict(R=R, r=r, u=u, lambda_r=lam_r, lambda_t=lam_t, J=J,
                     phi=physics.porosity_from_jacobian(J, self.params.phi0),
                     sigma_r=s_r, sigma_t=s_t, p=p - self._p_shift)
@@ -99,9 +101,10 @@ class RadialSolution:
         edge = self.edge
         R = np.empty_like(r)
         packing = r >= edge
+        r_b = b + float(self._ode.sol(b)[0])   # b, to the shooting's tolerance
         for i in np.flatnonzero(packing):
             target = min(r[i], b)
-            R[i] = a if target <= edge else optimize.brentq(
+            R[i] = a if target <= edge else b if target >= r_b else optimize.brentq(
                 lambda s: s + self._ode.sol(s)[0] - target, a, b, xtol=1e-15 * b, rtol=1e-15)
         out = {k: np.full_like(r, np.nan) for k in ("phi", "u", "sigma_r", "sigma_t", "p")}
         if packing.any():
@@ -136,7 +139,7 @@ def _check(params, rate, inner_radius, outer_radius, inner, edge_tension):
         raise ParameterError("edge_tension must be 0 with inner = 'fixed' (the packing has no free edge)")
 
 
-def _shoot(params, q, a, b, r0, lam_r0, rtol):
+def _shoot(params, q, a, b, r0, lam_r0, rtol, g=1.0):
     """Integrate (u = r - R, lambda_r, p) from R = a to b (u rather than r keeps the digits of
     a thin annulus far from the centre); the solve_ivp result (status 1 if the porosity reached
     zero on the way)."""
@@ -148,8 +151,8 @@ def _shoot(params, q, a, b, r0, lam_r0, rtol):
         r = R + u
         lam_t = r / R
         phi = 1.0 - solid / (lam_r * lam_t)
-        s_r, s_t = law.principal_stress(lam_r, lam_t)
-        ds_dlr, ds_dlt = law.principal_stress_derivatives(lam_r, lam_t)
+        s_r, s_t = law.principal_stress(lam_r, lam_t, g)
+        ds_dlr, ds_dlt = law.principal_stress_derivatives(lam_r, lam_t, g)
         dp_dr = -q / (2.0 * np.pi * r * phi)
         ds_dr = dp_dr - (s_r - s_t) / r
         dlam_r = (lam_r * ds_dr - ds_dlt * (lam_r - lam_t) / R) / ds_dlr
@@ -164,12 +167,19 @@ def _shoot(params, q, a, b, r0, lam_r0, rtol):
                                atol=rtol * min(1.0, b - a), dense_output=True, events=clogged)
 
 
-def solve(params, rate, inner_radius, outer_radius, inner="free", edge_tension=0.0, rtol=1e-11):
+def solve(params, rate, inner_radius, outer_radius, inner="free", edge_tension=0.0, rtol=1e-11, damaged=False):
     """The steady state of injection at ``rate`` (q, per unit depth) into the annulus
     inner_radius <= R <= outer_radius (uses params.phi0, D, varsigma; the degradation off).
-    Raises :class:`NoSteadyState` when the outlet clogs first."""
+    Raises :class:`NoSteadyState` when the outlet clogs first.
+
+    ``damaged=True``: the packing fully damaged wherever it is in tension, its tensile stresses
+    (a principal stretch above 1, a volume above the reference) carrying g(1) = Theta of
+    theirs: the limit kappa_c -> 0 of the damage equation (2.38), whose local solution
+    d = a W^+/(1 + a W^+), a = 4 (1 - Theta)/kappa_c, is 1 wherever W^+ >> kappa_c (the
+    soft-injection scene's damaged steady state, docs/model-2d.md)."""
     q, a, b = float(rate), float(inner_radius), float(outer_radius)
     _check(params, q, a, b, inner, edge_tension)
+    g = float(params.Theta) if damaged else 1.0
     law = physics.skeleton(params)
     solid = 1.0 - params.phi0
 
@@ -179,7 +189,7 @@ def solve(params, rate, inner_radius, outer_radius, inner="free", edge_tension=0
             return a, shot
         lam_t = shot / a
         target = edge_tension / shot
-        f = lambda lam_r: law.principal_stress(lam_r, lam_t)[0] - target
+        f = lambda lam_r: law.principal_stress(lam_r, lam_t, g)[0] - target
         hi = 1.0
         while f(hi) < 0:
             hi *= 2.0
@@ -189,7 +199,7 @@ def solve(params, rate, inner_radius, outer_radius, inner="free", edge_tension=0
         r0, lam_r0 = start(shot)
         if lam_r0 * r0 / a <= solid * (1.0 + 1e-9):
             return -2.0 * b  # clogged at the edge already
-        sol = _shoot(params, q, a, b, r0, lam_r0, rtol)
+        sol = _shoot(params, q, a, b, r0, lam_r0, rtol, g)
         if sol.status == 1:  # clogged at R < b: the solid does not reach b; monotone continuation
             return sol.y[0, -1] - (b - sol.t[-1])
         return sol.y[0, -1]
@@ -209,12 +219,12 @@ def solve(params, rate, inner_radius, outer_radius, inner="free", edge_tension=0
                             f"annulus: no steady state (cavities.analysis.radial.largest_rate)")
     shot = optimize.brentq(miss, lo, hi, xtol=1e-15, rtol=1e-15, maxiter=400)
     r0, lam_r0 = start(shot)
-    sol = _shoot(params, q, a, b, r0, lam_r0, rtol)
+    sol = _shoot(params, q, a, b, r0, lam_r0, rtol, g)
     if sol.status != 0:
         raise NoSteadyState(f"rate = {q!r} clogs the outlet (phi -> 0 at R = {sol.t[-1]:.6g}) before the solid "
                             f"fits the annulus: no steady state (cavities.analysis.radial.largest_rate)")
     return RadialSolution(params=params, rate=q, inner_radius=a, outer_radius=b, inner=inner,
-                          edge_tension=float(edge_tension), _ode=sol, _p_shift=float(sol.y[2, -1]))
+                          edge_tension=float(edge_tension), degradation=g, _ode=sol, _p_shift=float(sol.y[2, -1]))
 
 
 def largest_rate(params, inner_radius, outer_radius, inner="free", rel=1e-6):
