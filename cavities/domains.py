@@ -229,6 +229,81 @@ class Strip2D(Grid2DDomain):
         h = self.length / nx
         return StaggeredGrid(nx, ny, h, h, periodic_x=False, periodic_y=True)
 
+    def walls(self, params, options):
+        """The liquid-solid strip's boundary: the liquid enters at x = 0 and leaves at x = L at
+        the rate Q0; the permeable wall at x = L holds the packing (no slip; without it a
+        periodic strip could slide rigidly along y), the inlet side lets it slide along y."""
+        from .mechanics.grid import Walls
+        g = self.staggered
+        I, _ = g.vertex_IJ
+        return Walls(held=I == g.nx, flux=np.where(g.boundary_faces & (g.face_normal_axis == 0), params.Q0, 0.0))
+
+
+def annulus_shape(cells):
+    """(nr, ntheta) of an annulus's cell count: nr in [2, 10^4] rings, ntheta in [8, 10^5] sectors."""
+    if not (isinstance(cells, (tuple, list)) and len(cells) == 2):
+        raise ParameterError(f"cells = {cells!r} is not allowed on an annulus; allowed: (nr, ntheta), nr in "
+                             "[2, 10000], ntheta in [8, 100000] (command line: NRxNTHETA)")
+    check("cells (nr)", cells[0], Range(2, 10**4, integer=True))
+    check("cells (ntheta)", cells[1], Range(8, 10**5, integer=True))
+    return int(cells[0]), int(cells[1])
+
+
+class Annulus2D(Domain):
+    """The annulus inner <= r <= outer about the origin, cut into ``cells`` = (nr, ntheta)
+    quadrilaterals: nr rings of equal width and ntheta equal sectors (their straight edges make
+    a polygonal annulus).  FiPy's mesh has the cells in the order of the staggered layout
+    (:class:`cavities.mechanics.grid.MappedGrid`, ring index fastest) and is orthogonal: the line
+    between two neighbouring cell centres crosses their face at a right angle, so FiPy's two-point
+    fluxes are consistent on it.  The liquid enters through the inner circle and leaves through
+    the outer one (:meth:`walls`)."""
+
+    kind = "annulus-2d"
+
+    def __init__(self, cells, inner=0.2, outer=1.0):
+        cells = annulus_shape(cells)
+        check("inner_radius", inner, Range(0.0, np.inf, open_lo=True))
+        check("outer_radius", outer, Range(inner, np.inf, open_lo=True))
+        from .mechanics.grid import MappedGrid, annulus_positions
+        nr, nt = int(cells[0]), int(cells[1])
+        self.shape, self.inner, self.outer = (nr, nt), float(inner), float(outer)
+        self.staggered = MappedGrid(nr, nt, 1.0, 1.0, periodic_x=False, periodic_y=True,
+                                    positions=annulus_positions(nr, nt, inner, outer))
+        super().__init__(mesh_from_polygons(self.staggered.positions, self.staggered._corners), outer - inner)
+
+    def geometry(self, times):
+        """As :meth:`Domain.geometry`, the cells' vertices in the staggered layout's order
+        (counter-clockwise quads)."""
+        return {"volume": np.asarray(self.mesh.cellVolumes, float).copy(),
+                "vertices": self.staggered.positions.copy(),
+                "cell_vertices": self.staggered._corners.astype(np.int64)}
+
+    @property
+    def radius(self):
+        """The cells' centres' distance from the centre."""
+        return np.hypot(*np.asarray(self.mesh.cellCenters))
+
+    def walls(self, params, options):
+        """Liquid injected through the inner circle at ``options["rate"]`` (volume per unit time
+        and depth) and drained through the outer one; no solid crosses either.  The outer wall
+        holds the packing (no slip), the inner one too if ``options["inner_wall"] == "no-slip"``,
+        else the packing slides along it.  Radially the packing may still leave the inner wall:
+        its first ring of cells then empties (phi -> 1), the diffuse cavity of a free edge."""
+        from .mechanics.grid import Walls
+        g = self.staggered
+        I, _ = g.vertex_IJ
+        Ifaces = np.concatenate([g.xface_Ij[0], np.full(g.nyfaces, -1)])
+        inner_faces, outer_faces = g.boundary_faces & (Ifaces == 0), g.boundary_faces & (Ifaces == g.nx)
+        q = float(options["rate"])
+        flux = np.zeros(g.nfaces)
+        flux[inner_faces] = q / g.face_areas[inner_faces].sum()
+        flux[outer_faces] = q / g.face_areas[outer_faces].sum()
+        held = (I == g.nx) | ((I == 0) if options["inner_wall"] == "no-slip" else False)
+        return Walls(held=held, flux=flux)
+
+    def describe(self):
+        return dict(super().describe(), shape=list(self.shape), inner_radius=self.inner, outer_radius=self.outer)
+
 
 def mesh_from_polygons(points, polygons):
     """A FiPy 2D mesh from vertex coordinates (V, 2 or 3) and cells (each an array of vertex

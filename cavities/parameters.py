@@ -97,7 +97,8 @@ class Parameters:
     Gamma3: float = _p(1e-4, NON_NEGATIVE, "interfacial coefficient Gamma_3")
     kappa_c: float = _p(1e-4, POSITIVE, "cohesion kappa_c = G_c/(E_mix l_d)")
     L_d: float = _p(1e-8, NON_NEGATIVE, "damage length L_d = l_d^2/L^2")
-    Theta: float = _p(1e-4, OPEN_UNIT, "residual stiffness Theta of g(d) (2.22b)")
+    Theta: float = _p(1e-4, Range(0.0, 1.0, open_lo=True),
+                      "residual stiffness Theta of g(d) (2.22b); 1: no tensile degradation")
     Q0: float = _p(0.0, REAL, "imposed through-flow Q_0")
 
     def __post_init__(self):
@@ -158,6 +159,11 @@ PRESETS: Dict[str, Tuple[Dict[str, float], Dict[str, Any]]] = {
     # (option L_d_over_Gamma2) so that changing Gamma2 keeps the caption's ratio.
     "fig2_5": (dict(phi0=0.5, Q0=0.2, D=2.0, varsigma=0.1, kappa_c=1e-8, Gamma2=1e-4,
                     Theta=1e-4), dict(L_d_over_Gamma2=0.1)),
+    # soft-injection (issue 25, not a thesis figure): Fig 2.5's packing in the plane, the tensile
+    # degradation off (Theta = 1) for the comparison with the sharp radial solution
+    # (analysis/radial.py); --set Theta=1e-4 switches the thesis's damage on
+    "soft_injection": (dict(phi0=0.5, D=2.0, varsigma=0.1, kappa_c=1e-8, Gamma2=1e-4, Theta=1.0, Q0=0.0),
+                       dict(L_d_over_Gamma2=0.1)),
     # Fig 2.6: rigid imbibition; the caption gives the rescaled groups directly.
     "fig2_6": (dict(phi0=0.5, Q0=0.5, Mr=2.0), dict(chi_prime=5.0, Gamma_prime=1e-4)),
     # 2D rigid scenes with the pressure solved (issue 17, not a thesis figure): Fig 2.6's medium

@@ -28,7 +28,7 @@ def test_every_scene_model_fulfils_the_written_contract():
     hasattr/getattr)."""
     from cavities.contract import RecordedModel
     for name in scenes.SCENES:
-        model = _model(name, (8, 8) if name == "injection" else 16)[0]
+        model = _model(name, {"injection": (8, 8), "soft-injection": (8, 16)}.get(name, 16))[0]
         assert isinstance(model, RecordedModel), name
         missing = [m for m in dir(RecordedModel) if not m.startswith("_") and not hasattr(model, m)]
         assert not missing, (name, missing)

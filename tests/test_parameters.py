@@ -10,7 +10,7 @@ from cavities.parameters import PRESETS, ParameterError, Parameters, preset
     ("phi0", 1.2, "phi0 = 1.2 is outside the allowed range (0, 1)"),
     ("phi0", 0.0, "phi0 = 0.0 is outside the allowed range (0, 1)"),
     ("S0", 1.0, "S0 = 1.0 is outside the allowed range (0, 1)"),
-    ("Theta", 0.0, "Theta = 0.0 is outside the allowed range (0, 1)"),
+    ("Theta", 0.0, "Theta = 0.0 is outside the allowed range (0, 1]"),
     ("D", 0.0, "D = 0.0 is outside the allowed range (0, inf]"),
     ("Mr", -1.0, "Mr = -1.0 is outside the allowed range (0, inf]"),
     ("Gamma2", -1e-4, "Gamma2 = -0.0001 is outside the allowed range [0, inf]"),

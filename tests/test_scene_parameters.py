@@ -12,7 +12,10 @@ from cavities.stepper import Stepper
 
 #: small runs of each scene: cells and end time (a few steps past the start-up)
 SMALL = {"gas-liquid": (24, 3e-6), "liquid-solid": (24, 2e-3), "rigid-imbibition": (24, 2e-3),
-         "rigid-flow": (24, 2e-4), "injection": ((8, 8), 2e-5), "formation": (24, 1e-5), "collapse": (24, 0.05)}
+         "rigid-flow": (24, 2e-4), "injection": ((8, 8), 2e-5), "formation": (24, 1e-5), "collapse": (24, 0.05),
+         "soft-injection": ((8, 16), 0.05)}
+#: scenes checked again with other preset values: the damage on (Theta < 1 lists its cohesion)
+OTHER = {"soft-injection, damage on": ("soft-injection", {"Theta": 1e-4})}
 
 
 def _perturbed(p, name):
@@ -52,11 +55,12 @@ def _final_state(scene, p, o, cells, t_end):
     return {**model.get_state(), **{f"run_{k}": v for k, v in state.items()}}, model.energy()
 
 
-@pytest.mark.parametrize("name", list(SMALL))
+@pytest.mark.parametrize("name", list(SMALL) + list(OTHER))
 def test_a_scene_uses_exactly_the_parameters_it_lists(name):
+    name, values = OTHER.get(name, (name, {}))
     cells, t_end = SMALL[name]
-    scene, p, o, cells, _, _ = scenes.setup(name, cells=cells)
-    used = set(scene.parameters_used(o))
+    scene, p, o, cells, _, _ = scenes.setup(name, cells=cells, set_values=values)
+    used = set(scene.parameters_used(o, p))
     base, e0 = _final_state(scene, p, o, cells, t_end)
     for param in Parameters.__dataclass_fields__:
         q = _perturbed(p, param)

@@ -83,23 +83,47 @@ def _closed_box(params, options, nx=12, ny=6):
     X, Y = g.vertex_positions.T
     u = np.stack([0.02 * np.sin(np.pi * X) * (1 + 0.5 * np.cos(2 * np.pi * Y / W)),
                   0.01 * np.sin(np.pi * X) * np.sin(2 * np.pi * Y / W)])
-    probe = LiquidSolid2DModel(strip, params, options, np.full(strip.ncells, params.phi0))
+    return _deformed(strip, params, options, u)
+
+
+def _deformed(domain, params, options, u):
+    probe = LiquidSolid2DModel(domain, params, options, np.full(domain.ncells, params.phi0))
     phi = 1.0 - (1.0 - params.phi0) * np.linalg.det(probe._G(u))
-    model = LiquidSolid2DModel(strip, params, options, phi)
+    model = LiquidSolid2DModel(domain, params, options, phi)
     model.set_state({"u": u})
     return model
 
 
-@pytest.mark.parametrize("Q0", [0.0, 0.2])
-def test_energy_law_every_step(Q0):
+def _annulus_box(rate, cells=(6, 16), **set_values):
+    """The soft-injection annulus (a mapped grid: 0.2 <= r <= 1) holding a deformation that is not
+    axisymmetric (consistent with its porosity), liquid injected at ``rate``."""
+    sc, params, options, *_ = scenes.setup("soft-injection", cells=cells,
+                                           set_values={"Gamma2": 1e-3, "rate": max(rate, 1e-300), **set_values})
+    domain = sc.domain(cells, options)
+    if rate == 0.0:
+        options = dict(options, rate=0.0)
+    X, Y = domain.staggered.vertex_positions.T
+    r, th = np.hypot(X, Y), np.arctan2(Y, X)
+    bump = np.sin(np.pi * (r - 0.2) / 0.8)
+    ur, ut = 0.02 * bump * (1 + 0.5 * np.cos(2 * th)), 0.01 * bump * np.sin(3 * th)
+    u = np.stack([ur * np.cos(th) - ut * np.sin(th), ur * np.sin(th) + ut * np.cos(th)])
+    return _deformed(domain, params, options, u), params
+
+
+@pytest.mark.parametrize("Q0, domain", [(0.0, "strip"), (0.2, "strip"), (0.0, "annulus"), (0.2, "annulus")])
+def test_energy_law_every_step(Q0, domain):
     """The discrete energy changes by -dt (dissipation - boundary power) to the time-discretisation
     error: in a closed box it never rises, and the defect of the balance halves with dt (backward
-    Euler); the solid volume is conserved to round-off."""
+    Euler); the solid volume is conserved to round-off.  On the strip and on the annulus of
+    soft-injection (the mapped grid; Q0 is then the injected rate)."""
     params, options = _setup()
     params = params.replace(Q0=Q0)
     defects = []
     for dt in (2e-5, 1e-5):
-        model = _closed_box(params, options)
+        if domain == "strip":
+            model = _closed_box(params, options)
+        else:
+            model, params = _annulus_box(Q0)
         solid0 = model.totals()["solid"]
         st = Stepper(model, StepperOptions(dt0=dt, dt_max=dt, grow=1.0, hard_sweeps=1000, tol=1e-11, max_sweeps=30))
         st.step()  # the first step sets the isochoric modes in equilibrium (no friction holds them)
@@ -222,12 +246,17 @@ def _assembled(model, dt, x, monkeypatch):
 THETA_FD, KAPPA_FD = 0.5, 1e-2
 
 
-def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch):
+@pytest.mark.parametrize("domain", ["strip", "annulus"])
+def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch, domain):
     """Where the split hardly matters (Theta = 1 - 1e-9: the energy has no kink to speak of) and for
-    a deformation that is not y-invariant, each block column of the assembled matrix equals a
-    central difference of the residual along a random direction of that unknown."""
+    a deformation that is not y-invariant (not axisymmetric on the annulus), each block column of
+    the assembled matrix equals a central difference of the residual along a random direction of
+    that unknown."""
     params, options = _setup(Theta=THETA_FD, kappa_c=KAPPA_FD)
-    model = _closed_box(params.replace(Q0=0.2), options)
+    if domain == "strip":
+        model = _closed_box(params.replace(Q0=0.2), options)
+    else:
+        model, _ = _annulus_box(0.2, Theta=THETA_FD, kappa_c=KAPPA_FD)
     st = Stepper(model, StepperOptions(dt0=2e-5, dt_max=2e-5, grow=1.0, tol=1e-11, max_sweeps=30))
     st.step()
     dt = 2e-5

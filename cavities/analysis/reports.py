@@ -77,6 +77,19 @@ def _liquid_solid(r):
     return out
 
 
+def _soft_injection(r):
+    """The annulus's largest radial displacement, the porosity of its inner ring (the cavity's
+    when the damage opens one) and of its outer ring, and the largest damage."""
+    x = r.x
+    rad = np.hypot(x[:, 0], x[:, 1])
+    u = (r["u_x"][-1] * x[:, 0] + r["u_y"][-1] * x[:, 1]) / rad
+    phi = r["phi"][-1]
+    inner, outer = rad <= rad.min() + 1e-9, rad >= rad.max() - 1e-9
+    return {"u_max": float(np.max(u)), "phi_inner": float(np.mean(phi[inner])), "phi_outer": float(np.mean(phi[outer])),
+            "d_max": float(np.max(r["d"][-1])),
+            "volume_mismatch": _finite(r.meta.get("totals", {}).get("volume_mismatch"))}
+
+
 def _front(r):
     from .diagnostics import front_position
     if r.meta["domain"].get("dim", 1) != 1:
@@ -96,6 +109,7 @@ REPORTS = {
     "collapse": (_collapse, "sigma_plat", None),
     "gas-liquid": (_gas_liquid, "domain_size", None),
     "liquid-solid": (_liquid_solid, "phi_outlet", None),
+    "soft-injection": (_soft_injection, "u_max", None),
     "rigid-imbibition": (_front, "front", None),
     "rigid-flow": (_front, "front", None),
     "injection": (_injection, "breakthrough_time", None),

@@ -10,16 +10,16 @@ from .base import (GRADIENT_FLOW, GRADIENT_FLOW_16_SWEEPS, GRADIENT_FLOW_BDF2, S
 from . import fluids, rigid, solid
 from .fluids import GAS_LIQUID
 from .rigid import INJECTION, RIGID_FLOW, RIGID_IMBIBITION, inlet_cells, medium_chi_prime, rigid_groups
-from .solid import (COLLAPSE, FORMATION, LIQUID_SOLID, collapse_initial_state, collapse_schedule,
+from .solid import (COLLAPSE, FORMATION, LIQUID_SOLID, SOFT_INJECTION, collapse_initial_state, collapse_schedule,
                     formation_noise)
 from ..random_fields import random_field
 from ..parameters import preset
 
-for _scene in (GAS_LIQUID, LIQUID_SOLID, RIGID_IMBIBITION, RIGID_FLOW, INJECTION, FORMATION, COLLAPSE):
+for _scene in (GAS_LIQUID, LIQUID_SOLID, SOFT_INJECTION, RIGID_IMBIBITION, RIGID_FLOW, INJECTION, FORMATION, COLLAPSE):
     register(_scene)
 
 __all__ = ["COLLAPSE", "FORMATION", "GAS_LIQUID", "GRADIENT_FLOW", "GRADIENT_FLOW_16_SWEEPS", "GRADIENT_FLOW_BDF2",
-           "INJECTION", "LIQUID_SOLID", "RIGID_FLOW", "RIGID_IMBIBITION", "SCENES", "STEP_OPTIONS", "Option", "Scene",
+           "INJECTION", "LIQUID_SOLID", "SOFT_INJECTION", "RIGID_FLOW", "RIGID_IMBIBITION", "SCENES", "STEP_OPTIONS", "Option", "Scene",
            "check_cells", "check_mesh", "check_parameters_used", "collapse_initial_state", "collapse_schedule",
            "fluids", "formation_noise", "get", "inlet_cells", "medium_chi_prime", "preset", "random_field",
            "register", "rigid", "rigid_groups", "setup", "solid", "unknown_names_message"]

@@ -69,21 +69,26 @@ class Scene:
     #: the dimensions the scene runs in: (1,), or (1, 2) for a scene whose physics carries
     #: over to a 2D grid unchanged (no 1D closure in it)
     dims: Tuple[int, ...] = (1,)
+    #: ``shape(cells) -> (n1, n2)``: checks a 2D cell count (default :func:`cavities.domains.grid_shape`)
+    shape: Optional[Callable] = None
     #: whether the scene runs on a mesh read from a file (``--mesh FILE``): its boundaries are
     #: all alike (closed, or all an outlet), so any 2D shape will do
     mesh_files: bool = False
     #: ``uses(options) -> names``: the parameters that change this scene's results with these
-    #: options (the others drop out of its equations, e.g. D without a solid); ``--set`` refuses
-    #: the rest (tests/test_runs.py checks each list against runs).  None: all of them
-    uses: Optional[Callable[[Dict[str, Any]], Tuple[str, ...]]] = None
+    #: options and parameters (the others drop out of its equations, e.g. D without a solid, the
+    #: damage's cohesion with Theta = 1); ``--set`` refuses the rest
+    #: (tests/test_scene_parameters.py checks each list against runs).  None: all of them
+    uses: Optional[Callable[[Dict[str, Any], Parameters], Tuple[str, ...]]] = None
 
-    def parameters_used(self, options) -> Tuple[str, ...]:
-        """The parameters this scene's results depend on, with ``options``, in the order of
-        :class:`~cavities.parameters.Parameters`."""
+    def parameters_used(self, options, params=None) -> Tuple[str, ...]:
+        """The parameters this scene's results depend on, with ``options`` and ``params``
+        (default: the scene's preset's), in the order of :class:`~cavities.parameters.Parameters`."""
         names = tuple(Parameters.__dataclass_fields__)
         if self.uses is None:
             return names
-        used = set(self.uses(options))
+        if params is None:
+            params = preset(self.preset)[0]
+        used = set(self.uses(options, params))
         return tuple(n for n in names if n in used)
 
     def stop_tracker(self, domain, params, options):
@@ -168,6 +173,8 @@ def check_cells(scene, cells):
     """The resolution of a run of ``scene``: a whole number N in [8, 10^7] (1D) or, where
     the scene runs in 2D, a pair (nx, ny) (nx in [8, 10^5], ny in [1, 10^5]); returned as an
     int or a tuple of two ints."""
+    if np.ndim(cells) == 0 and 1 not in scene.dims:
+        return (scene.shape or domains.grid_shape)(cells)
     if np.ndim(cells) == 0:
         check("cells", cells, Range(8, 10**7, integer=True))
         return int(cells)
@@ -175,7 +182,7 @@ def check_cells(scene, cells):
         raise ParameterError(f"cells = {tuple(cells)!r} (a 2D grid) is not allowed for scene {scene.name!r}: "
                              "its physics is 1D only; allowed: a whole number of cells in [8, 10000000] "
                              f"(2D scenes: {', '.join(s.name for s in SCENES.values() if 2 in s.dims)})")
-    return domains.grid_shape(tuple(cells))
+    return (scene.shape or domains.grid_shape)(tuple(cells))
 
 
 def check_mesh(scene, mesh):
@@ -191,10 +198,10 @@ def check_mesh(scene, mesh):
     return str(mesh)
 
 
-def check_parameters_used(scene, param_changes, options):
+def check_parameters_used(scene, param_changes, options, params=None):
     """Refuse a parameter set for ``scene`` that its results do not depend on (D in a scene
     without a solid): it would be recorded in result.json while changing nothing."""
-    used = set(scene.parameters_used(options))
+    used = set(scene.parameters_used(options, params))
     unused = []
     for name in param_changes:
         group = ("Gamma1", "Gamma2", "Gamma3") if name == "Gamma" else (name,)
@@ -208,7 +215,7 @@ def check_parameters_used(scene, param_changes, options):
                "set L_d_over_Gamma2=None to set L_d itself")
     raise ParameterError(
         f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} not used by scene {scene.name!r} "
-        f"with these options (its results do not depend on {'it' if len(unused) == 1 else 'them'}){why}; "
+        f"with these options and parameters (its results do not depend on {'it' if len(unused) == 1 else 'them'}){why}; "
         f"its parameters: {', '.join(sorted(used, key=list(Parameters.__dataclass_fields__).index))}")
 
 
@@ -228,7 +235,7 @@ def setup(scene_name, preset_name=None, set_values=None, cells=None, t_end=None,
         raise ParameterError(unknown_names_message(scene, unknown))
     params = params.replace(**param_changes)
     options = scene.resolve_options({**options, **option_changes})
-    check_parameters_used(scene, param_changes, options)
+    check_parameters_used(scene, param_changes, options, params)
     cells = check_cells(scene, scene.cells if cells is None else cells)
     if t_end is None and times is not None and scene.t_end_from_options is None:
         t_end = max(float(t) for t in times)  # --times alone: end at the last requested time

@@ -38,6 +38,6 @@ GAS_LIQUID = Scene(
     stepper=StepperOptions(dt0=1e-8, dt_max=1e-3, max_change=0.5),
     build=_build_gas_liquid, check=_check_gas_liquid, discretisation=GRADIENT_FLOW,
     interfaces=lambda params, options: {"Gamma": params.Gamma},
-    uses=lambda options: ("Mr", "chi_gl", "Gamma1", "Gamma2", "Gamma3"),
+    uses=lambda options, params: ("Mr", "chi_gl", "Gamma1", "Gamma2", "Gamma3"),
     dims=(1, 2), mesh_files=True,
 )

@@ -131,7 +131,7 @@ RIGID_IMBIBITION = Scene(
     cells=500, t_end=0.95, times=(0.0, 0.05, 0.15, 0.35, 0.55, 0.75, 0.95),
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid, interfaces=lambda params, options: {"Gamma_prime": rigid_groups(params, options)[1]},
-    uses=lambda options: (("phi0", "Q0", "Mr") + (("chi_gl", "chi_gsl") if options["chi_prime"] is None else ())
+    uses=lambda options, params: (("phi0", "Q0", "Mr") + (("chi_gl", "chi_gsl") if options["chi_prime"] is None else ())
                     + (("Gamma1", "Gamma2", "Gamma3") if options["Gamma_prime"] is None else ())),
 )
 
@@ -153,7 +153,7 @@ RIGID_FLOW = Scene(
     stepper=StepperOptions(dt0=1e-6, dt_max=0.01, max_change=0.5),
     build=_build_rigid_flow, check=_check_rigid_medium, stop=_rigid_flow_stop,
     interfaces=lambda params, options: {"Gamma_prime": options["Gamma_prime"]}, dims=(1, 2),
-    uses=lambda options: ("phi0", "Q0", "Mr"),
+    uses=lambda options, params: ("phi0", "Q0", "Mr"),
 )
 
 
@@ -180,5 +180,5 @@ INJECTION = Scene(
                            easy_sweeps=5, hard_sweeps=8, max_sweeps=12),
     build=_build_injection, check=_check_rigid_medium, stop=_rigid_flow_stop,
     interfaces=lambda params, options: {"Gamma_prime": options["Gamma_prime"]}, dims=(1, 2), mesh_files=True,
-    uses=lambda options: ("phi0", "Mr"),  # the rate is the option rate, not Q0
+    uses=lambda options, params: ("phi0", "Mr"),  # the rate is the option rate, not Q0
 )

@@ -164,8 +164,60 @@ LIQUID_SOLID = Scene(
     build=_build_liquid_solid, steady=True, steady_rate=1e-5, params_from_options=_liquid_solid_params,
     discretisation=GRADIENT_FLOW, interfaces=lambda params, options: {"Gamma2": params.Gamma2},
     # no gas: the chi's multiply phi_g; L_d follows Gamma2 unless L_d_over_Gamma2 is None
-    uses=lambda options: ("phi0", "D", "varsigma", "Gamma2", "kappa_c", "Theta", "Q0")
+    uses=lambda options, params: ("phi0", "D", "varsigma", "Gamma2", "kappa_c", "Theta", "Q0")
                    + (("L_d",) if options["L_d_over_Gamma2"] is None else ()),
+)
+
+
+# -- liquid injected into a soft annulus (issue 25): the 2D solid on a mapped grid -------
+def _soft_injection_params(params, options):
+    if options["L_d_over_Gamma2"] is not None:
+        params = params.replace(L_d=options["L_d_over_Gamma2"] * params.Gamma2)
+    return params
+
+
+def _check_soft_injection(params, options):
+    if not options["inner_radius"] < options["outer_radius"]:
+        raise ParameterError(f"inner_radius = {options['inner_radius']!r} is outside the allowed range "
+                             f"(0, outer_radius = {options['outer_radius']!r})")
+
+
+def _build_soft_injection(scene, domain, params, options):
+    return models.LiquidSolid2DModel(domain, params, options, np.full(domain.ncells, params.phi0))
+
+
+SOFT_INJECTION = Scene(
+    name="soft-injection",
+    description="liquid injected through the inner wall of a soft annulus to steady state (2D solid)",
+    equations="(A.26b-c), (A.27), (A.28), (A.31), (A.33)",
+    preset="soft_injection",
+    domain=lambda cells, options: domains.Annulus2D(cells, options["inner_radius"], options["outer_radius"]),
+    dims=(2,), shape=domains.annulus_shape,
+    options={"rate": Option(0.2, Range(0.0, math.inf, open_lo=True),
+                            "injected volume per unit time and unit depth, q (the largest with a steady state: "
+                            "analysis.radial.largest_rate)"),
+             "inner_radius": Option(0.2, Range(0.0, math.inf, open_lo=True), "radius of the inner wall a"),
+             "outer_radius": Option(1.0, Range(0.0, math.inf, open_lo=True),
+                                    "radius of the outer wall b (it holds the packing and drains the liquid)"),
+             "inner_wall": Option("no-slip", Choice(("no-slip", "slip")),
+                                  "the inner wall holds the packing's tangential motion (no-slip) or lets it "
+                                  "slide (slip); no solid crosses it either way"),
+             "L_d_over_Gamma2": Option(0.1, Range(0.0, math.inf),
+                                       "if set, L_d = this * Gamma2; None keeps L_d"),
+             "mixing": Option(0.0, Range(0.0, 1.0),
+                              "weight of the mixing potential Pi_l in (2.49) (0: the sharp comparison)"),
+             "stabilisation": Option(1.0, Range(0.0, math.inf),
+                                     "friction on the face velocities that the vertices cannot see "
+                                     "(docs/model-2d.md, 'The solid in 2D')"),
+             **STEP_OPTIONS},
+    cells=(16, 64), t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
+    stepper=StepperOptions(dt0=1e-4, dt_max=1.0, max_change=0.5),
+    build=_build_soft_injection, steady=True, steady_rate=1e-5, params_from_options=_soft_injection_params,
+    check=_check_soft_injection, discretisation=GRADIENT_FLOW,
+    interfaces=lambda params, options: {"Gamma2": params.Gamma2} if params.Theta < 1.0 else {},
+    # Theta = 1 (the preset): no damage, so neither its cohesion nor its length enters
+    uses=lambda options, params: ("phi0", "D", "varsigma", "Gamma2", "Theta")
+                   + ((("kappa_c",) + (("L_d",) if options["L_d_over_Gamma2"] is None else ())) if params.Theta < 1 else ()),
 )
 
 
@@ -191,7 +243,7 @@ FORMATION = Scene(
                            max_sweeps=10, hard_sweeps=7, damping=True),
     build=_build_formation, discretisation=GRADIENT_FLOW_BDF2,
     interfaces=lambda params, options: _three_phase_interfaces(params),
-    uses=lambda options: _THREE_PHASE + ("S0", "phi_star"),
+    uses=lambda options, params: _THREE_PHASE + ("S0", "phi_star"),
 )
 
 
@@ -224,5 +276,5 @@ COLLAPSE = Scene(
                            max_sweeps=16, hard_sweeps=7, damping=True),
     build=_build_collapse, discretisation=GRADIENT_FLOW_16_SWEEPS,
     interfaces=lambda params, options: _three_phase_interfaces(params),
-    uses=lambda options: _THREE_PHASE,
+    uses=lambda options, params: _THREE_PHASE,
 )
