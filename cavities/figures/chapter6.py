@@ -189,3 +189,163 @@ register(
            "the front's roughness against the field's correlation length and spread (§6.1.1, §5.2)",
            _cases_injection, _plot_injection),
 )
+
+
+#: the soft-injection figure: liquid injected at q = 0.2 through the inner wall (r = 0.2) of a
+#: soft annulus (Fig 2.5's packing: phi0 0.5, D 2, varsigma 0.1), to steady state, with the
+#: damage off (Theta = 1, against analysis.radial's undamaged solution with a held inner wall)
+#: and on (the thesis's Theta = 1e-4, kappa_c = 1e-8: against its fully damaged solution with a
+#: free edge); and the undamaged steady state over rates 0.02-0.5 at D = 2 (varsigma 0.1) and
+#: D = 0.5 (varsigma 0).  Gamma2 = 1e-6: the sharp comparison's mixing potential and gradient
+#: energy off (the damaged run keeps the preset's 1e-4, which sets its cavity edge's width)
+#: ``large_rates`` at the first stiffness: large deformations towards the largest rate with a
+#: steady state (4.21 at D = 2 with the held inner wall: at 3.5 J runs from 0.62 to 2.67)
+FIG2D_SOFT_INJECTION = dict(cells=(32, 128), damaged_cells=(24, 96), rate_cells=(16, 64), rate=0.2,
+                            rates=(0.02, 0.05, 0.1, 0.2, 0.5), stiffness=((2.0, 0.1), (0.5, 0.0)),
+                            large_rates=(1.0, 2.0, 3.5))
+FIG2D_SOFT_INJECTION_QUICK = dict(cells=(8, 32), damaged_cells=(8, 32), rate_cells=(8, 32), rate=0.2,
+                                  rates=(0.02, 0.5), stiffness=((2.0, 0.1), (0.5, 0.0)), large_rates=(3.5,))
+#: the damaged run is compared with its sharp solution beyond this radius, away from the
+#: cavity's diffuse edge (the cavity reaches 0.2276 at q = 0.2; sqrt(Gamma2) = 0.01)
+DAMAGED_BEYOND = 0.3
+_SOFT_TIMES = (0.0, 20.0)  # the steady state is saved when the run stops there
+
+
+def _cases_soft_injection(quick):
+    q = FIG2D_SOFT_INJECTION_QUICK if quick else FIG2D_SOFT_INJECTION
+    case = lambda name, cells, **s: Case(name, "soft-injection", s, cells=cells, t_end=_SOFT_TIMES[-1],
+                                         times=_SOFT_TIMES, precision="single")
+    cases = [case("undamaged", q["cells"], rate=q["rate"], Gamma2=1e-6),
+             case("damaged", q["damaged_cells"], rate=q["rate"], Theta=1e-4)]
+    for k, (D, vs) in enumerate(q["stiffness"]):
+        for rate in q["rates"] + (q["large_rates"] if k == 0 else ()):
+            cases.append(case(f"D={D:g},varsigma={vs:g},rate={rate:g}", q["rate_cells"], rate=rate, D=D, varsigma=vs,
+                              Gamma2=1e-6))
+    return cases
+
+
+def _soft_profiles(r):
+    """(radius, phi, u_r, u_theta, mu - mu at the outer wall, d, sigma_r, sigma_t) of the last
+    snapshot, per cell."""
+    x = r.x
+    rad = np.hypot(x[:, 0], x[:, 1])
+    c, s = x[:, 0] / rad, x[:, 1] / rad
+    last = lambda k: np.asarray(r[k][-1], float)
+    ux, uy = last("u_x"), last("u_y")
+    sxx, syy, sxy = last("sigma"), last("sigma_yy"), last("sigma_xy")
+    mu = last("mu_l")
+    return dict(r=rad, phi=last("phi"), u=ux * c + uy * s, u_theta=uy * c - ux * s, p=mu - mu[np.argmax(rad)],
+                d=last("d"), sigma_r=sxx * c * c + 2 * sxy * c * s + syy * s * s,
+                sigma_t=sxx * s * s - 2 * sxy * c * s + syy * c * c)
+
+
+def _soft_reference(r, damaged):
+    from ..analysis import radial
+    p = Parameters(**r.meta["parameters"])
+    o = r.meta["options"]
+    return radial.solve(p, o["rate"], o["inner_radius"], o["outer_radius"], inner="free" if damaged else "fixed",
+                        damaged=damaged)
+
+
+def _soft_errors(prof, ref, beyond):
+    """Largest differences from the radial solution over the cells beyond radius ``beyond``."""
+    m = prof["r"] > beyond
+    at = ref.at(prof["r"][m])
+    at["p"] = at["p"] - ref.at(np.array([np.max(prof["r"])]))["p"][0]   # both relative to the outer cells
+    return {k: float(np.max(np.abs(prof[k][m] - at[k]))) for k in ("phi", "u", "p")}
+
+
+def _plot_soft_injection(results, png):
+    import matplotlib.pyplot as plt
+    runs = {"undamaged": results["undamaged"], "damaged": results["damaged"]}
+    profiles = {n: _soft_profiles(r) for n, r in runs.items()}
+    refs = {n: _soft_reference(r, n == "damaged") for n, r in runs.items()}
+    a = runs["undamaged"].meta["options"]["inner_radius"]
+    ring = {n: a + (r.meta["options"]["outer_radius"] - a) / r.meta["cells"][0] for n, r in runs.items()}
+    fig = plt.figure(figsize=(13.0, 8.2))
+    grid = fig.add_gridspec(2, 4, height_ratios=(1.0, 1.0))
+    summary = {"cases": {}}
+    hoop = np.max(np.abs(profiles["undamaged"]["sigma_t"]))
+    for j, (n, field, label, kw) in enumerate((
+            ("undamaged", "phi", r"$\phi$, damage off", dict(cmap="viridis")),
+            ("damaged", "phi", r"$\phi$, damage on (inner ring: cavity)", dict(cmap="viridis")),
+            ("damaged", "d", "damage d, damage on", dict(cmap="magma", vmin=0, vmax=1)),
+            ("undamaged", "sigma_t", r"hoop stress $\sigma'_\theta$, damage off",
+             dict(cmap="RdBu_r", vmin=-hoop, vmax=hoop)))):
+        ax = fig.add_subplot(grid[0, j])
+        art = draw_cells(ax, runs[n].geometry, profiles[n][field], **kw)
+        fig.colorbar(art, ax=ax, shrink=0.8)
+        ax.set_title(f"{label}\n{runs[n].meta['cells'][0]} x {runs[n].meta['cells'][1]} cells, t = {runs[n].t[-1]:.3g} "
+                     f"({runs[n].meta['status']})", fontsize=8)
+        ax.set(xticks=[], yticks=[])
+    for j, (field, label) in enumerate((("phi", r"porosity $\phi$"), ("u", "radial displacement u"),
+                                         ("sigma", r"effective stresses $\sigma'_r$, $\sigma'_\theta$"))):
+        ax = fig.add_subplot(grid[1, j])
+        for n, colour in (("undamaged", "C0"), ("damaged", "C3")):
+            pr, ref = profiles[n], refs[n]
+            rr = np.linspace(max(ref.edge, a), ref.outer_radius, 400)
+            at = ref.at(rr)
+            keys = ("sigma_r", "sigma_t") if field == "sigma" else (field,)
+            ray = slice(0, runs[n].meta["cells"][0])   # the first sector's cells, inner to outer
+            for k, ls in zip(keys, ("-", "--")):
+                ax.plot(pr["r"][ray], pr[k][ray], "o", color=colour, ms=2.5, mfc="none")
+                ax.plot(rr, at[k], ls, color=colour, lw=1, label=f"{n}: radial solution" + (f" ({k})" if field == "sigma" else ""))
+        ax.set(xlabel="r", ylabel=label)
+        ax.legend(fontsize=6)
+    for n in runs:
+        r, pr = runs[n], profiles[n]
+        summary["cases"][n] = dict(cells=r.meta["cells"], status=r.meta["status"], t_steady=float(r.t[-1]),
+                                   steps=r.meta["stats"]["steps"], sweeps=r.meta["stats"]["sweeps"],
+                                   wall_time=r.meta["wall_time"], edge=refs[n].edge,
+                                   errors=_soft_errors(pr, refs[n], DAMAGED_BEYOND if n == "damaged" else 0.0),
+                                   u_max=float(np.max(np.abs(pr["u"]))), u_theta_max=float(np.max(np.abs(pr["u_theta"]))),
+                                   d_min_inside_09=float(np.min(pr["d"][pr["r"] < 0.9])),
+                                   hoop_tension_max_inside_09=float(np.max(pr["sigma_t"][pr["r"] < 0.9])),
+                                   radial_min=float(np.min(pr["sigma_r"])),
+                                   first_ring_phi=float(np.mean(pr["phi"][pr["r"] < ring[n]])))
+    # the rate sweep: the largest relative error of u and of p over the annulus against the rate
+    ax = fig.add_subplot(grid[1, 3])
+    summary["rates"] = {}
+    for name, r in results.items():
+        if not name.startswith("D="):
+            continue
+        pr = _soft_profiles(r)
+        ref = _soft_reference(r, False)
+        err = _soft_errors(pr, ref, 0.0)
+        full = ref.profiles()
+        summary["rates"][name] = dict(rate=r.meta["options"]["rate"], D=r.meta["parameters"]["D"],
+                                      varsigma=r.meta["parameters"]["varsigma"], cells=r.meta["cells"],
+                                      u_rel=err["u"] / float(np.max(np.abs(full["u"]))),
+                                      p_rel=err["p"] / float(np.ptp(full["p"])), phi=err["phi"],
+                                      phi_range=[float(full["phi"].min()), float(full["phi"].max())],
+                                      J_range=[float(full["J"].min()), float(full["J"].max())],
+                                      u_max=float(np.max(np.abs(full["u"]))), status=r.meta["status"])
+    for (D, vs), marker in zip(sorted({(v["D"], v["varsigma"]) for v in summary["rates"].values()}, reverse=True), "os"):
+        rows = sorted((v for v in summary["rates"].values() if (v["D"], v["varsigma"]) == (D, vs)), key=lambda v: v["rate"])
+        q = [v["rate"] for v in rows]
+        ax.loglog(q, [v["u_rel"] for v in rows], marker + "-", color="C0", ms=4, label=rf"u, D = {D:g}, $\varsigma$ = {vs:g}")
+        ax.loglog(q, [v["p_rel"] for v in rows], marker + "--", color="C1", ms=4, label=rf"p, D = {D:g}, $\varsigma$ = {vs:g}")
+    cells = next(iter(summary["rates"].values()))["cells"] if summary["rates"] else None
+    rates = sorted({v["rate"] for v in summary["rates"].values()})
+    ax.set_xticks(rates, [f"{q:g}" for q in rates], minor=False)
+    ax.set_xticks([], minor=True)
+    ax.set(xlabel="injection rate q", ylabel="max |FV - radial| / its range",
+           title=f"damage off, {cells[0]} x {cells[1]} cells" if cells else "")
+    ax.legend(fontsize=6)
+    p = runs["damaged"].meta["parameters"]
+    fig.suptitle(rf"Liquid injected through the inner wall of a soft annulus (2D solid, plane strain), q = "
+                 rf"{runs['undamaged'].meta['options']['rate']:g}, $\phi_0$ = {p['phi0']:g}, D = {p['D']:g}, "
+                 rf"$\varsigma$ = {p['varsigma']:g}; damage on: $\Theta$ = {p['Theta']:g}, $\kappa_c$ = {p['kappa_c']:g}"
+                 "\nmarkers: the finite-volume steady state (cells along one ray); lines: the axisymmetric "
+                 "sharp solution (analysis/radial.py). Not a thesis figure (docs/model-2d.md)", fontsize=8)
+    fig.subplots_adjust(wspace=0.4, hspace=0.25, top=0.9, left=0.06, right=0.96, bottom=0.07)
+    save(fig, png, tight=False)
+    return summary
+
+
+register(
+    Figure("fig2d_soft_injection", 6, "Liquid injected into a soft annulus, the 2D solid to steady state: porosity, "
+           "damage and stresses in the plane; radial profiles against the axisymmetric large-deformation solution, "
+           "with the damage off and on; the error over injection rates 0.02-0.5 at D = 2 and 0.5",
+           _cases_soft_injection, _plot_soft_injection),
+)

@@ -17,7 +17,7 @@ CHAPTERS = {
     3: ("fig3_1", "fig3_2", "fig3_3", "fig3_4", "fig3_4_lsa", "fig3_6", "fig3_7", "fig3_8"),
     4: ("fig4_2", "fig4_3", "fig4_4", "fig4_5", "fig4_6", "fig4_7", "fig4_9"),
     5: ("fig5_6", "fig5_7", "fig5_8", "fig5_9"),
-    6: ("fig2d_spinodal", "fig2d_injection"),  # beyond the thesis, in 2D: Fig 2.4; §6.1.1's injection
+    6: ("fig2d_spinodal", "fig2d_injection", "fig2d_soft_injection"),  # beyond the thesis, in 2D: Fig 2.4; §6.1.1's injection
 }
 
 
