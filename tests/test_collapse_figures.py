@@ -2,9 +2,10 @@
 
 Fast tests check the helpers on constructed data and re-plot each published figure from
 its committed full-resolution runs (figures/data/<id>/), checking the thesis's statements on
-what the diagnostics find: a collapse run costs >= 1300 sweeps (2-3 min) whatever the
-resolution (docs/collapse.md, "Quick versions"), too much to rerun in the default suite.
-The slow tests rerun: the quick figures (fewer cases, delta* = 0.27, same resolution) check
+what the diagnostics find: a collapse run costs >= 1300 sweeps (about 1 min) whatever the
+resolution (docs/collapse.md, "Quick versions"), so the default suite simulates three: the
+quick Fig 4.2 run, a cycle of a cavity half its size (collapse, re-formation, hysteresis) and
+one Fig 4.7 case (its coexistence plateau, chi_gl's effect).  The slow tests rerun: the quick figures (fewer cases, delta* = 0.27, same resolution) check
 physics that can fail (§4.1.2: constant cavity and rising stress before invasion, a plateau,
 sigma_plat rising with chi_gs and not with D, the pre-invasion stiffness 2/(D (1 - Delta_g0))
 of (4.16) with M = 2/D; §4.2: re-formation at smaller delta and lower stress than the
@@ -210,6 +211,73 @@ def test_fig4_7_quick(tmp_path):
     _against_reference("fig4_7", s)
 
 
+# -- fast: the retraction and a Fig 4.7 case, simulated ---------------------------------
+# The quick Fig 4.4 cycle costs 140 s (9500 sweeps: every cell the re-forming cavity reaches
+# is an event), the quick Fig 4.7 four runs; so the default suite simulates a cycle of half
+# the cavity (collapse at delta ~ 0.19, 60 s, 4000 sweeps) and one Fig 4.7 case (about 1 min)
+# at the full resolution and piston speed.
+
+#: a cycle of the Fig 4.2 preset with half its cavity: collapse, then retraction to delta = 0
+SMALL_CYCLE = dict(Delta_g0=0.09, delta_star=0.22, retract_to=0.0, snapshots=41)
+
+
+def _run(tmp_path, name, **set_values):
+    from cavities import runner
+    r = runner.run("collapse", preset="fig4_2", set_values=set_values, cells=500,
+                   out=str(tmp_path / name), progress=False)
+    assert r.meta["status"] == "complete"
+    return r
+
+
+def test_a_small_cavity_collapses_then_re_forms_on_retraction_at_a_lower_stress(tmp_path):
+    """§4.2 simulated: the cavity is invaded at the coexistence plateau and collapses; on the
+    way back the packing first relaxes along the collapsed branch and the cavity re-forms only
+    at a smaller delta and a lower stress (hysteresis), then the stress retraces the advance.
+    The collapse point moves with the cavity size as the toy model (4.19) says."""
+    r = _run(tmp_path, "cycle", **SMALL_CYCLE)
+    diag = cd.diagnose_collapse(r)
+    q, cyc = cs.case_numbers(r), cs.cycle_numbers(diag)
+    d, cav, sig = (diag.column(k) for k in ("delta", "cavity_total", "sigma_bar"))
+    assert np.ptp(diag.column("solid")) < 1e-8                     # solid conserved
+    # the plateau is the free energy's three-state coexistence, whatever the cavity size
+    assert q["sigma_plat"] == pytest.approx(q["sigma_plat_coexistence"], rel=5e-3)
+    # collapse before the turn: no solid-free region left at delta*
+    turn = int(np.argmax(d))
+    assert cyc["delta_collapse"] is not None and cyc["delta_collapse"] < d[turn] and cav[turn] == 0.0
+    # the toy model's delta_2 (M = 2/D, the plateau fit): the shift from the Fig 4.2 cavity
+    # (delta_2 = 0.2425, docs/collapse.md; rerun by test_fig4_2_quick) to this one's size
+    toy_d2 = lambda g: toy.simple_thresholds(2.0 / 0.5, toy.plateau_stress_fit(1.5), g, 0.5)[1]
+    shift_toy = toy_d2(0.18) - toy_d2(q["Delta_g_start"])
+    assert 0.2425 - cyc["delta_collapse"] == pytest.approx(shift_toy, rel=0.15)   # 0.0555 vs 0.058
+    # hysteresis: re-formation later on the way back, from a lower stress
+    assert cyc["delta_reform"] is not None
+    assert cyc["delta_reform"] < cyc["delta_collapse"] - 0.02      # measured 0.143 vs 0.187
+    assert cyc["sigma_reform"] < 0.8 * cyc["sigma_collapse"]       # measured 0.361 vs 0.546
+    # below the re-formation the stress retraces the advance (the elastic branch, (4.16))
+    up, down = slice(0, turn + 1), slice(turn, None)
+    below = d[up] < cyc["delta_reform"] - 0.03
+    back = np.interp(d[up][below], d[down][::-1], sig[down][::-1])
+    assert np.max(np.abs(back - sig[up][below])) < 0.02 * sig[up][below].max()
+    # and the cavity is back to about its start size when the piston is home
+    assert d[-1] == pytest.approx(0.0, abs=1e-12) and cav[-1] == pytest.approx(cav[0], rel=0.05)
+
+
+def test_fig4_7_case_chi_gl_4_sits_on_its_coexistence_with_more_residual_liquid(tmp_path):
+    """One case of the quick Fig 4.7 (b: chi_gl = 4), simulated: its plateau stress and invaded
+    saturation are the coexistence of the free energy at chi_gl = 4 (analysis.coexistence), and
+    less gas fills the invaded region than at chi_gl = 5 (the quick Fig 4.2 run, the same case
+    at chi_gl = 5: tests/reference/fig4_7_quick.json, pinned by test_fig4_2_quick), as (4.12)
+    says; the case's numbers equal the quick reference's to REL."""
+    case = next(c for c in ch4._cases_4_7(True) if c.name == "b:D=0.5,chi_gs=1.5,chi_gl=4")
+    r = _run(tmp_path, "case", **case.set_values)
+    q = cs.case_numbers(r)
+    _agrees_with_coexistence([q])
+    ref = {c["chi_gl"]: c for c in json.load(open(os.path.join(HERE, "reference", "fig4_7_quick.json")))["b"]}
+    assert q["S_g_plat"] < ref[5.0]["S_g_plat"] - 0.01             # 0.935 against 0.962
+    assert q["S_g_coexistence"] < cs.plateau_coexistence(dict(r.meta["parameters"], chi_gl=5.0)).S_g_bar
+    compare_nested({k: q[k] for k in ref[4.0] if k != "name"}, {k: v for k, v in ref[4.0].items() if k != "name"}, REL)
+
+
 def _without_costs(tree):
     """A summary without the wall times and step counts (machine-dependent)."""
     if isinstance(tree, dict):
@@ -239,10 +307,10 @@ def test_full_figure_reproduces_the_published_numbers(fig_id, tmp_path, monkeypa
 
 # -- fast: the published runs, re-diagnosed ---------------------------------------------
 # Each collapse run costs >= 1300 sweeps at any resolution (docs/collapse.md, "Quick
-# versions"), about 1 min each since the cheaper assembly, so the default suite reruns only
-# the quick Fig 4.2 run (above). For the other figures it re-plots each figure from the
-# committed runs (figures/data/<id>/) and checks the thesis's statements on what the
-# diagnostics find; the slow tests above and below rerun their cases.
+# versions"), about 1 min each since the cheaper assembly, so the default suite reruns the
+# quick Fig 4.2 run, a small cavity's cycle and one Fig 4.7 case (above). For the figures it
+# re-plots each from the committed runs (figures/data/<id>/) and checks the thesis's
+# statements on what the diagnostics find; the slow tests above and below rerun their cases.
 
 
 def _replot_published(fig_id, tmp_path):
