@@ -46,18 +46,22 @@ def initial_condition(x, y):
 
 
 class CSVEnergy:
-    """A tracker writing ``t,F`` after every accepted step (and at the start), flushed."""
+    """A tracker writing ``t,F`` after every accepted step (and at the start), flushed; the
+    steps land on ``land_on`` (the report times), so F there is computed, not interpolated
+    between steps of up to dt_max (at time_rtol 0.05: F(10) 295.870 interpolated in the
+    committed run, 296.296 landed, a 0.14 % difference)."""
 
-    def __init__(self, path):
+    def __init__(self, path, land_on=()):
         self.fh = open(path, "w")
         self.fh.write("t,F\n")
         self.rows = []
+        self.land_on = sorted(land_on)
 
     def start(self, stepper):
         self._write(stepper)
 
     def next_time(self, stepper):
-        return math.inf
+        return next((s for s in self.land_on if s > stepper.t * (1 + 1e-12)), math.inf)
 
     def after_step(self, stepper, info):
         self._write(stepper)
@@ -74,7 +78,8 @@ class CSVEnergy:
 
 
 def at_times(rows, times):
-    """F at ``times`` by log-linear interpolation in t between the accepted steps."""
+    """F at ``times``: the accepted step there (the run lands on them), else by log-linear
+    interpolation in t between the accepted steps."""
     t, F = np.array(rows).T
     out = {}
     for s in times:
@@ -120,7 +125,7 @@ def main(argv=None):
     options = StepperOptions(dt0=1e-3, dt_max=args.dt_max, max_change=0.2, tol=args.tol,
                              time_rtol=args.time_rtol, time_atol=1e-10, time_order=2)
     stepper = Stepper(model, options, solver=solver)
-    csv = CSVEnergy(os.path.join(args.out, "free_energy.csv"))
+    csv = CSVEnergy(os.path.join(args.out, "free_energy.csv"), land_on=REPORT_TIMES)
     mean0 = domain.integrate(model.c.value) / SIDE ** 2
     wall = time.perf_counter()
     stepper.run(args.t_end, [csv, Progress(args.t_end, label="pfhub 1a: ")])

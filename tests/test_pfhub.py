@@ -53,6 +53,9 @@ def test_a_short_benchmark_run_writes_its_energy_and_conserves_c(tmp_path, capsy
     rows = list(csv.DictReader(open(tmp_path / "free_energy.csv")))
     t, F = np.array([[float(r["t"]), float(r["F"])] for r in rows]).T
     assert t[0] == 0 and t[-1] == pytest.approx(20) and np.all(np.diff(t) > 0)
+    # the steps land on the report times: F there is a computed state, not an interpolation
+    assert {1.0, 10.0} <= set(t.tolist())
+    assert json.load(open(tmp_path / "summary.json"))["F"]["10"] == pytest.approx(F[t == 10.0][0], rel=1e-11)
     assert np.all(np.diff(F) <= 1e-9 * F[0]) and F[-1] < 0.9 * F[0]       # separating, never rising
     s = json.load(open(tmp_path / "summary.json"))
     assert s["mean_c_end"] == pytest.approx(s["mean_c_start"], rel=1e-12)
