@@ -7,9 +7,9 @@ polynomial free energy passed in (not a copy of the model), the scene-independen
     python benchmarks/pfhub_bm1.py --cells 100 --t-end 100 --out q   # a cheaper look
 
 Writes ``DIR/free_energy.csv`` (columns t,F, one row per accepted step, flushed as it goes:
-an interrupted run keeps its rows), ``DIR/free_energy.png`` (F(t), log-log, with the reference
-values of ``docs/performance.md`` if given) and ``DIR/summary.json``; prints a table of F at
-t = 1, 10, 100, 1000, 10000 and the cost.
+an interrupted run keeps its rows), ``DIR/free_energy.png`` (F(t), log-log, beside the
+published codes' F(t) of ``benchmarks/results/pfhub1a/published/``) and ``DIR/summary.json``;
+prints a table of F at t = 1, 10, 100, 1000, 10000 (the steps land on them) and the cost.
 
 Benchmark (PFHub 1a): f = rho (c - c_a)^2 (c_b - c)^2, rho = 5, c_a = 0.3, c_b = 0.7, kappa = 2,
 M = 5, on [0, 200]^2 periodic; c(x, y, 0) = c0 + eps [cos(0.105 x) cos(0.11 y) +
@@ -151,15 +151,35 @@ def main(argv=None):
     print(f"mean c at the end {mass:.14f} (start {mean0:.14f}), energy never rose: {summary['energy_never_rose']}")
 
 
+PUBLISHED = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "pfhub1a", "published")
+
+
+def published(folder=PUBLISHED):
+    """The published codes' F(t) (``benchmarks/results/pfhub1a/published/*.csv``: a ``# code``
+    line, a ``t,F`` header, the values; sources in its README): {"code (upload)": (t, F)}."""
+    out = {}
+    for name in sorted(os.listdir(folder)) if os.path.isdir(folder) else ():
+        if name.endswith(".csv"):
+            path = os.path.join(folder, name)
+            with open(path) as fh:
+                code = fh.readline().lstrip("# ").strip()
+            t, F = np.loadtxt(path, delimiter=",", skiprows=2, unpack=True)
+            out[f"{code} ({name[:-4]})"] = (t, F)
+    return out
+
+
 def _plot(rows, png, args):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     t, F = np.array(rows).T
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
-    ax.loglog(t[1:], F[1:], "k-", lw=1.2, label=f"cavities (FiPy), {args.cells}$^2$")
+    for k, (name, (tp, Fp)) in enumerate(sorted(published().items())):
+        ax.loglog(tp, Fp, "-", color=plt.cm.tab10(k % 10), lw=0.8, alpha=0.8, label=name)
+    ax.loglog(t[1:], F[1:], "k-", lw=1.6, label=f"cavities (FiPy), {args.cells}$^2$, time_rtol {args.time_rtol:g}")
+    ax.set_xlim(0.5, max(2e4, t[-1]))
     ax.set(xlabel="t", ylabel="free energy F", title="PFHub benchmark 1a (periodic)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=6.5, loc="lower left")
     fig.tight_layout()
     fig.savefig(png, dpi=130)
     plt.close(fig)

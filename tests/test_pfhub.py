@@ -61,3 +61,24 @@ def test_a_short_benchmark_run_writes_its_energy_and_conserves_c(tmp_path, capsy
     assert s["mean_c_end"] == pytest.approx(s["mean_c_start"], rel=1e-12)
     assert os.path.getsize(tmp_path / "free_energy.png") > 5_000
     assert "| 10 |" in capsys.readouterr().out
+
+
+def test_the_published_curves_are_there_and_our_committed_run_sits_among_them():
+    """The published codes' F(t) drawn beside ours (benchmarks/results/pfhub1a/published/, each
+    a complete 1a run to t >= 10^4, sources in its README): all seven read, each decreasing from
+    about F(0) = 319; and our committed run's F at t = 1 and 100 lies within their spread at the
+    published sample nearest that time (at t = 1 the uploads agree to 0.04 units: 318.82-318.86)."""
+    bm = _bm()
+    curves = bm.published()
+    assert len(curves) == 7
+    ours = json.load(open(os.path.join(os.path.dirname(bm.__file__), "results", "pfhub1a", "summary.json")))["F"]
+    for t_report in (1.0, 100.0):
+        near = []
+        for t, F in curves.values():
+            assert t[0] <= 1.0 and t[-1] >= 9.9e3 and F[0] < 319.2 and F[-1] < 45.0
+            assert np.all(np.diff(F) <= 1e-6 * F[0])
+            k = np.argmin(np.abs(np.log(t / t_report)))
+            if abs(np.log(t[k] / t_report)) < 0.05:   # a sample within 5 % of the report time
+                near.append(F[k])
+        assert len(near) >= 5
+        assert min(near) <= ours[f"{t_report:g}"] <= max(near)
