@@ -59,11 +59,16 @@ class NeoHookean:
 
     D: float
     varsigma: float
+    #: half-width b of a C2 blend of the plane-strain split (:meth:`split_weight`): 0, the
+    #: thesis's sharp split (A.2)-(A.7); b > 0 hands a squared stretch (and J) within b of 1
+    #: smoothly from W^- to W^+, so the tangent is continuous (docs/model-2d.md, "Newton at the
+    #: split's switch").  W^+ + W^- = W whatever b; only the plane-strain methods read it.
+    split_band: float = 0.0
 
     @classmethod
-    def skeleton(cls, params) -> "NeoHookean":
+    def skeleton(cls, params, split_band=0.0) -> "NeoHookean":
         """The law of the Parameters' skeleton (D, varsigma)."""
-        return cls(params.D, params.varsigma)
+        return cls(params.D, params.varsigma, float(split_band))
 
     @property
     def G(self):
@@ -149,25 +154,47 @@ class NeoHookean:
     #: the stress keep the exact switch (their difference over the band is O(band^2) and O(band))
     SWITCH_BAND = 1e-9
 
-    @classmethod
-    def _stretch_functions(cls, x, tensile):
+    def split_weight(self, x):
+        """The tensile share w(x) of the split at x (a squared stretch or J) and its first two
+        derivatives: the quintic smoothstep w = s^3 (10 - 15 s + 6 s^2), s = (x - 1 + b)/(2 b)
+        clipped to [0, 1], b = :attr:`split_band` > 0 (C2: w', w'' vanish at the band's edges).
+        W^+ takes w times a term that vanishes with its first derivative at x = 1, W^- takes
+        1 - w: the stress moves by at most O(G b) (1 - g), and not at all at x = 1 exactly."""
+        b = self.split_band
+        s = np.clip((x - 1.0 + b) / (2.0 * b), 0.0, 1.0)
+        w = s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        dw = 30.0 * s * s * (1.0 - s) ** 2 / (2.0 * b)
+        ddw = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / (2.0 * b) ** 2
+        return w, dw, ddw
+
+    def _split(self, x, f, df, ddf, tensile, sharp_side, curved):
+        """The split's share of f(x) (with f(1) = f'(1) = 0) and its two derivatives: sharp
+        (``sharp_side``, ``curved`` the sides of f and of f'') when :attr:`split_band` is 0, else
+        blended by :meth:`split_weight`."""
+        if self.split_band == 0.0:
+            return np.where(sharp_side, f, 0.0), np.where(sharp_side, df, 0.0), np.where(curved, ddf, 0.0)
+        w, dw, ddw = self.split_weight(x)
+        if not tensile:
+            w, dw, ddw = 1.0 - w, -dw, -ddw
+        return w * f, dw * f + w * df, ddw * f + 2.0 * dw * df + w * ddf
+
+    def _stretch_functions(self, x, tensile):
         """phi(x) = x - 1 - log x on the split's side of x = 1 (x > 1 for W^+, x <= 1 for W^-),
         0 on the other, and its first two derivatives.  phi is C1 at x = 1; its second derivative
         jumps there, and x = 1 itself (within :attr:`SWITCH_BAND`) counts as compression, as in
-        the 1D law (whose stiffness at J = 1 is the undegraded one)."""
+        the 1D law (whose stiffness at J = 1 is the undegraded one); with a :attr:`split_band` the
+        blend instead."""
         side = x > 1.0 if tensile else x <= 1.0
-        curved = x > 1.0 + cls.SWITCH_BAND if tensile else x <= 1.0 + cls.SWITCH_BAND
-        return (np.where(side, x - 1.0 - np.log(x), 0.0), np.where(side, 1.0 - 1.0 / x, 0.0),
-                np.where(curved, 1.0 / x**2, 0.0))
+        curved = x > 1.0 + self.SWITCH_BAND if tensile else x <= 1.0 + self.SWITCH_BAND
+        return self._split(x, x - 1.0 - np.log(x), 1.0 - 1.0 / x, 1.0 / x**2, tensile, side, curved)
 
     def _volumetric(self, J, tensile):
         """(Lambda/2)(log J)^2 on the split's side of J = 1 (J = 1 counts as compression), and
-        its two derivatives in J."""
+        its two derivatives in J (with a :attr:`split_band`, the blend)."""
         side = J > 1.0 if tensile else J <= 1.0
         logJ = np.log(J)
         L = self.Lambda
-        return (np.where(side, 0.5 * L * logJ**2, 0.0), np.where(side, L * logJ / J, 0.0),
-                np.where(side, L * (1.0 - logJ) / J**2, 0.0))
+        return self._split(J, 0.5 * L * logJ**2, L * logJ / J, L * (1.0 - logJ) / J**2, tensile, side, side)
 
     @staticmethod
     def _cofactor(F):
@@ -257,9 +284,10 @@ def adjugate(A):
     return out
 
 
-def skeleton(params) -> NeoHookean:
-    """The elastic law of the Parameters' skeleton (:class:`NeoHookean`)."""
-    return NeoHookean.skeleton(params)
+def skeleton(params, split_band=0.0) -> NeoHookean:
+    """The elastic law of the Parameters' skeleton (:class:`NeoHookean`), with the plane-strain
+    split's blend ``split_band``."""
+    return NeoHookean.skeleton(params, split_band)
 
 
 def degradation(d, Theta):

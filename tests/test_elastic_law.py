@@ -155,3 +155,71 @@ def test_the_principal_stresses_are_the_cauchy_stress_of_a_diagonal_deformation(
     fd = [(LAW.principal_stress(l1 + h, l2)[0] - LAW.principal_stress(l1 - h, l2)[0]) / (2 * h),
           (LAW.principal_stress(l1, l2 + h)[0] - LAW.principal_stress(l1, l2 - h)[0]) / (2 * h)]
     np.testing.assert_allclose(LAW.principal_stress_derivatives(l1, l2), fd, rtol=1e-8)
+
+
+BLENDED = physics.NeoHookean(D=0.5, varsigma=0.1, split_band=0.05)
+
+
+def _deformations_in_the_band(band, seed=2, n=30):
+    """Deformations with both squared stretches (and so J) within 1.5 band of 1: inside, at the
+    edges of and just beyond the blend."""
+    rng = np.random.default_rng(seed)
+    F = []
+    for _ in range(n):
+        x1, x2 = 1.0 + band * rng.uniform(-1.5, 1.5, 2)
+        F.append(_rotation(rng.uniform(0, np.pi)) @ np.diag(np.sqrt([x1, x2])) @ _rotation(rng.uniform(0, np.pi)).T)
+    return np.array(F)
+
+
+def test_the_blended_split_is_a_smooth_split_of_the_same_energy():
+    """With a split_band the parts still add up to (A.1); the stress and the tangent are the
+    derivatives of the blended energy (central differences) inside the band; and the tangent is
+    continuous across the switch, where the sharp split's jumps by (1 - g) G."""
+    F = np.concatenate([_deformations_in_the_band(0.05), _deformations(seed=3, n=10)])
+    W_plus, W_minus = BLENDED.energies(F)
+    np.testing.assert_allclose(W_plus + W_minus, _full_energy(F), rtol=1e-12, atol=1e-14)
+    assert np.all(W_plus >= 0) and np.all(W_minus >= 0)
+    h = 1e-6
+    for Fk in F[::3]:
+        P, A = BLENDED.piola(Fk), BLENDED.tangent(Fk)
+        for part in (0, 1):
+            num_P = np.zeros((2, 2))
+            num_A = np.zeros((2, 2, 2, 2))
+            for k in range(2):
+                for L in range(2):
+                    E = np.zeros((2, 2))
+                    E[k, L] = h
+                    num_P[k, L] = (BLENDED.energies(Fk + E)[part] - BLENDED.energies(Fk - E)[part]) / (2 * h)
+                    num_A[:, :, k, L] = (BLENDED.piola(Fk + E)[part] - BLENDED.piola(Fk - E)[part]) / (2 * h)
+            np.testing.assert_allclose(P[part], num_P, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(A[part], num_A, rtol=1e-5, atol=1e-6)
+    # across the transverse switch of a uniaxial stretch: continuous blended, jumping sharp
+    jump = lambda law: abs(law.tangent(np.diag([1.3, 1.0 + 1e-6]))[0][1, 1, 1, 1]
+                           - law.tangent(np.diag([1.3, 1.0 - 1e-6]))[0][1, 1, 1, 1])
+    assert jump(LAW) > LAW.G
+    assert jump(BLENDED) < 1e-3 * LAW.G
+
+
+@pytest.mark.parametrize("band", [0.04, 0.02, 0.01])
+def test_the_blend_moves_the_stress_by_order_band_and_not_at_all_uniaxially(band):
+    """The blended law's degraded stress sigma' = [g P^+ + P^-] F^T/J differs from the sharp
+    law's only where a squared stretch or J is within the band of 1, by 0.051 G b (1 - g) at
+    most (measured on a grid of diagonal deformations over 1 +- 2b: first order in b, with the
+    same constant at every b); a uniaxial deformation diag(J, 1) keeps the 1D law exactly
+    outside the band, since the blended terms vanish with their first derivative at a stretch
+    of 1."""
+    law = physics.NeoHookean(D=0.5, varsigma=0.1, split_band=band)
+    g = 1e-3
+    x = np.linspace(1 - 2 * band, 1 + 2 * band, 401)
+    X1, X2 = np.meshgrid(x, x[::10])
+    F = np.zeros(X1.shape + (2, 2))
+    F[..., 0, 0], F[..., 1, 1] = np.sqrt(X1), np.sqrt(X2)
+    ratio = np.abs(law.cauchy(F, g) - LAW.cauchy(F, g)).max() / (LAW.G * band * (1 - g))
+    assert 0.045 < ratio < 0.06
+    outside = (np.abs(X1 - 1) > band) & (np.abs(X2 - 1) > band) & (np.abs(np.sqrt(X1 * X2) - 1) > band)
+    np.testing.assert_allclose(law.cauchy(F[outside], g), LAW.cauchy(F[outside], g), rtol=1e-13, atol=1e-15)
+    J = np.array([0.6, 0.97, 1.0, 1.02, 1.3, 2.5])
+    uni = np.zeros((len(J), 2, 2))
+    uni[:, 0, 0], uni[:, 1, 1] = J, 1.0
+    far = np.abs(J - 1) > band
+    np.testing.assert_allclose(law.cauchy(uni[far], g), LAW.cauchy(uni[far], g), rtol=1e-13, atol=1e-15)

@@ -246,17 +246,19 @@ def _assembled(model, dt, x, monkeypatch):
 THETA_FD, KAPPA_FD = 0.5, 1e-2
 
 
-@pytest.mark.parametrize("domain", ["strip", "annulus"])
-def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch, domain):
-    """Where the split hardly matters (Theta = 1 - 1e-9: the energy has no kink to speak of) and for
-    a deformation that is not y-invariant (not axisymmetric on the annulus), each block column of
-    the assembled matrix equals a central difference of the residual along a random direction of
-    that unknown."""
-    params, options = _setup(Theta=THETA_FD, kappa_c=KAPPA_FD)
+@pytest.mark.parametrize("domain, Theta, split_band", [("strip", THETA_FD, 0.0), ("annulus", THETA_FD, 0.0),
+                                                      ("strip", 1e-3, 0.05)])
+def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch, domain, Theta, split_band):
+    """For a deformation that is not y-invariant (not axisymmetric on the annulus), each block
+    column of the assembled matrix equals a central difference of the residual along a random
+    direction of that unknown: with the sharp split (Theta = 0.5), and with the split's C2 blend
+    at a strong degradation (split_band 0.05, Theta = 1e-3: the box's squared stretches, 1 +- 0.1,
+    straddle the band, so the blend's derivatives reach every block of the matrix)."""
+    params, options = _setup(Theta=Theta, kappa_c=KAPPA_FD, split_band=split_band)
     if domain == "strip":
         model = _closed_box(params.replace(Q0=0.2), options)
     else:
-        model, _ = _annulus_box(0.2, Theta=THETA_FD, kappa_c=KAPPA_FD)
+        model, _ = _annulus_box(0.2, Theta=Theta, kappa_c=KAPPA_FD)
     st = Stepper(model, StepperOptions(dt0=2e-5, dt_max=2e-5, grow=1.0, tol=1e-11, max_sweeps=30))
     st.step()
     dt = 2e-5

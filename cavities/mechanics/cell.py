@@ -66,12 +66,13 @@ def deformation_derivatives(J, G):
 
 
 class CellEnergy:
-    """e(phi, G, d) of the module docstring for the Parameters ``params`` and the mixing weight
-    ``mixing``; :meth:`evaluate` gives it with its gradient and Hessian in z."""
+    """e(phi, G, d) of the module docstring for the Parameters ``params``, the mixing weight
+    ``mixing`` and the split's blend ``split_band`` (:attr:`cavities.physics.NeoHookean.split_band`);
+    :meth:`evaluate` gives it with its gradient and Hessian in z."""
 
-    def __init__(self, params, mixing=0.0):
+    def __init__(self, params, mixing=0.0, split_band=0.0):
         self.params, self.mixing = params, float(mixing)
-        self.law = physics.skeleton(params)
+        self.law = physics.skeleton(params, split_band)
 
     def _of_J(self, J, G, d):
         """The energy per current volume in (J, G, d): value (...), gradient (..., 6) and

@@ -88,7 +88,7 @@ class LiquidSolid2DModel(Model):
         super().__init__(domain, params, options)
         self.grid = g = domain.staggered
         self.mixing = float(options.get("mixing", 0.0))
-        self.cell = CellEnergy(params, self.mixing)
+        self.cell = CellEnergy(params, self.mixing, float(options.get("split_band", 0.0)))
         phi = self.cell_variable("phi", phi_init)
         mu_p = self.cell_variable("mu_p", 0.0, old=False)
         d0 = physics.damage_local(np.asarray(phi.value), params) if d_init is None else d_init

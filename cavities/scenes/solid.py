@@ -158,6 +158,10 @@ LIQUID_SOLID = Scene(
              "stabilisation": Option(1.0, Range(0.0, math.inf),
                                      "2D strip only: friction on the face velocities that the vertices cannot "
                                      "see (docs/model-2d.md, 'The solid in 2D')"),
+             "split_band": Option(0.0, Range(0.0, 0.1),
+                                  "2D strip only: half-width of the C2 blend of the tension/compression split "
+                                  "in the squared stretches (0: the sharp split; docs/model-2d.md, "
+                                  "'Newton at the split's switch')"),
              **STEP_OPTIONS},
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
@@ -209,6 +213,9 @@ SOFT_INJECTION = Scene(
              "stabilisation": Option(1.0, Range(0.0, math.inf),
                                      "friction on the face velocities that the vertices cannot see "
                                      "(docs/model-2d.md, 'The solid in 2D')"),
+             "split_band": Option(0.0, Range(0.0, 0.1),
+                                  "half-width of the C2 blend of the tension/compression split in the squared "
+                                  "stretches (0: the sharp split; docs/model-2d.md, 'Newton at the split's switch')"),
              **STEP_OPTIONS},
     cells=(16, 64), t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-4, dt_max=1.0, max_change=0.5),
