@@ -93,7 +93,8 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=10000.0)
     ap.add_argument("--out", required=True)
     ap.add_argument("--cells", type=int, default=200, help="cells per side (the benchmark: 200, dx = 1)")
-    ap.add_argument("--time-rtol", type=float, default=0.01, help="BDF2 local time error per step")
+    ap.add_argument("--time-rtol", type=float, default=0.005,
+                    help="BDF2 local time error per step (0.005: F(10) within 0.1 %% of converged, docs/performance.md)")
     ap.add_argument("--tol", type=float, default=1e-6, help="Newton tolerance (max-norm of an update)")
     ap.add_argument("--dt-max", type=float, default=200.0)
     ap.add_argument("--solver", default=None, help="lu, lu-symmetric or schur-amg (default: the 2D default "

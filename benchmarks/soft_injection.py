@@ -2,7 +2,7 @@
 (cavities.analysis.radial), by resolution: what each grid costs and what it gains
 (docs/model-2d.md, "Radial injection in the plane").
 
-    python benchmarks/soft_injection.py [--cells 8x32 16x64 32x128] [--rate 0.2] [--theta 1 1e-4]
+    python benchmarks/soft_injection.py [--cells 8x32 16x64 32x128] [--rate 0.2] [--theta 1 1e-4] [--split-band 0]
 
 For each Theta (1: the damage off, compared with the held inner wall's undamaged solution; < 1:
 the damage on, compared with the fully damaged packing's solution with a free edge beyond r = 0.3,
@@ -27,9 +27,9 @@ def _cells(text):
     return int(nr), int(nt)
 
 
-def row(cells, rate, theta):
+def row(cells, rate, theta, split_band=0.0):
     damaged = theta < 1.0
-    set_values = {"rate": rate, "Theta": theta}
+    set_values = {"rate": rate, "Theta": theta, "split_band": split_band}
     if not damaged:
         set_values["Gamma2"] = 1e-6
     t0 = time.perf_counter()
@@ -49,7 +49,7 @@ def row(cells, rate, theta):
     p_ref = at["p"] - ref.at(np.array([rad[outer]]))["p"][0]
     full = ref.profiles()
     st = r.meta["stats"]
-    return dict(cells=f"{cells[0]}x{cells[1]}", theta=theta, status=r.meta["status"], t=float(r.t[-1]),
+    return dict(cells=f"{cells[0]}x{cells[1]}", theta=theta, split_band=split_band, status=r.meta["status"], t=float(r.t[-1]),
                 steps=st["steps"], rejected=st["rejected"], sweeps=st["sweeps"], wall=wall,
                 per_sweep=wall / max(st["sweeps"], 1),
                 u=float(np.max(np.abs(ur[far] - at["u"]))) / float(np.max(np.abs(full["u"]))),
@@ -62,14 +62,17 @@ def main(argv=None):
     ap.add_argument("--cells", nargs="+", type=_cells, default=[(8, 32), (16, 64), (32, 128)])
     ap.add_argument("--rate", type=float, default=0.2)
     ap.add_argument("--theta", nargs="+", type=float, default=[1.0, 1e-4])
+    ap.add_argument("--split-band", type=float, default=0.0,
+                    help="the split's C2 blend (docs/model-2d.md, 'Newton at the split's switch'); 0: sharp")
     args = ap.parse_args(argv)
-    print(f"soft-injection at q = {args.rate:g} (preset soft_injection: phi0 0.5, D 2, varsigma 0.1)")
+    print(f"soft-injection at q = {args.rate:g} (preset soft_injection: phi0 0.5, D 2, varsigma 0.1), "
+          f"split_band {args.split_band:g}")
     print("| Theta | cells | status | t | steps | rejected | sweeps | wall s | s/sweep | max|du|/max u | "
           "max|dp|/range p | max|dphi| | max|u_theta| |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for theta in args.theta:
         for cells in args.cells:
-            w = row(cells, args.rate, theta)
+            w = row(cells, args.rate, theta, args.split_band)
             print(f"| {w['theta']:g} | {w['cells']} | {w['status']} | {w['t']:.3g} | {w['steps']} | {w['rejected']} | "
                   f"{w['sweeps']} | {w['wall']:.1f} | {w['per_sweep']:.3f} | {w['u']:.2e} | {w['p']:.2e} | "
                   f"{w['phi']:.2e} | {w['u_theta']:.1e} |", flush=True)
