@@ -108,19 +108,25 @@ class NeoHookean:
         tensile parts (a stretch l_i > 1, the volume J > 1) carry g times their stress, the
         compressive ones all of theirs (:meth:`cauchy` for a diagonal F)."""
         J = l1 * l2
-        gv = np.where(J > 1.0, g, 1.0) if np.any(np.asarray(g) != 1.0) else 1.0
+        g1, g2, gv = self._principal_split(l1, l2, g)
         vol = gv * self.Lambda * np.log(J)
-        g1, g2 = (np.where(l1 > 1.0, g, 1.0), np.where(l2 > 1.0, g, 1.0)) if np.any(np.asarray(g) != 1.0) else (1.0, 1.0)
         return (g1 * self.G * (l1 * l1 - 1.0) + vol) / J, (g2 * self.G * (l2 * l2 - 1.0) + vol) / J
+
+    @staticmethod
+    def _principal_split(l1, l2, g):
+        """(g_1, g_2, g_J): the factors of the two stretch terms and of the volumetric term of
+        the principal stresses, g on the tensile side (l_i > 1, J > 1), 1 on the compressive;
+        all 1 without degradation."""
+        if not np.any(np.asarray(g) != 1.0):
+            return 1.0, 1.0, 1.0
+        return np.where(l1 > 1.0, g, 1.0), np.where(l2 > 1.0, g, 1.0), np.where(l1 * l2 > 1.0, g, 1.0)
 
     def principal_stress_derivatives(self, l1, l2, g=1.0):
         """(d sigma'_1/d l1, d sigma'_1/d l2) of :meth:`principal_stress` (by symmetry
         d sigma'_2/d l2, d sigma'_2/d l1 swap the arguments); one-sided where a stretch or the
         volume sits at the split's switch."""
         J = l1 * l2
-        degraded = np.any(np.asarray(g) != 1.0)
-        gv = np.where(J > 1.0, g, 1.0) if degraded else 1.0
-        g1 = np.where(l1 > 1.0, g, 1.0) if degraded else 1.0
+        g1, _, gv = self._principal_split(l1, l2, g)
         tau1 = g1 * self.G * (l1 * l1 - 1.0) + gv * self.Lambda * np.log(J)
         return ((2.0 * g1 * self.G * l1 + gv * self.Lambda / l1) / J - tau1 * l2 / J**2,
                 (gv * self.Lambda / l2) / J - tau1 * l1 / J**2)

@@ -48,22 +48,28 @@ def test_the_split_parts_add_up_to_the_neo_hookean_energy():
 def test_stress_and_tangent_are_the_derivatives_of_the_energy():
     """dW/dF against central differences of W, and d^2 W/dF dF against differences of dW/dF, in
     every regime (one stretch on each side of 1 included, and near-repeated stretches)."""
-    h = 1e-6
     for F in _deformations(seed=1):
-        P = LAW.piola(F)
-        A = LAW.tangent(F)
-        for part in (0, 1):
-            num_P = np.zeros((2, 2))
-            num_A = np.zeros((2, 2, 2, 2))
-            for k in range(2):
-                for L in range(2):
-                    E = np.zeros((2, 2))
-                    E[k, L] = h
-                    num_P[k, L] = (LAW.energies(F + E)[part] - LAW.energies(F - E)[part]) / (2 * h)
-                    num_A[:, :, k, L] = (LAW.piola(F + E)[part] - LAW.piola(F - E)[part]) / (2 * h)
-            np.testing.assert_allclose(P[part], num_P, rtol=1e-6, atol=1e-8)
-            np.testing.assert_allclose(A[part], num_A, rtol=1e-5, atol=1e-6)
-            np.testing.assert_allclose(A[part], np.transpose(A[part], (2, 3, 0, 1)), atol=1e-12)  # symmetric
+        for part, (P, A, num_P, num_A) in enumerate(_derivatives_and_differences(LAW, F)):
+            np.testing.assert_allclose(P, num_P, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(A, num_A, rtol=1e-5, atol=1e-6)
+            np.testing.assert_allclose(A, np.transpose(A, (2, 3, 0, 1)), atol=1e-12)  # symmetric
+
+
+def _derivatives_and_differences(law, F, h=1e-6):
+    """Per part (W^+, W^-): (dW/dF, d^2W/dF dF, their central differences from W and dW/dF)."""
+    P, A = law.piola(F), law.tangent(F)
+    out = []
+    for part in (0, 1):
+        num_P = np.zeros((2, 2))
+        num_A = np.zeros((2, 2, 2, 2))
+        for k in range(2):
+            for L in range(2):
+                E = np.zeros((2, 2))
+                E[k, L] = h
+                num_P[k, L] = (law.energies(F + E)[part] - law.energies(F - E)[part]) / (2 * h)
+                num_A[:, :, k, L] = (law.piola(F + E)[part] - law.piola(F - E)[part]) / (2 * h)
+        out.append((P[part], A[part], num_P, num_A))
+    return out
 
 
 def test_a_rigid_rotation_carries_no_stress_and_the_stress_is_objective():
@@ -179,20 +185,10 @@ def test_the_blended_split_is_a_smooth_split_of_the_same_energy():
     W_plus, W_minus = BLENDED.energies(F)
     np.testing.assert_allclose(W_plus + W_minus, _full_energy(F), rtol=1e-12, atol=1e-14)
     assert np.all(W_plus >= 0) and np.all(W_minus >= 0)
-    h = 1e-6
     for Fk in F[::3]:
-        P, A = BLENDED.piola(Fk), BLENDED.tangent(Fk)
-        for part in (0, 1):
-            num_P = np.zeros((2, 2))
-            num_A = np.zeros((2, 2, 2, 2))
-            for k in range(2):
-                for L in range(2):
-                    E = np.zeros((2, 2))
-                    E[k, L] = h
-                    num_P[k, L] = (BLENDED.energies(Fk + E)[part] - BLENDED.energies(Fk - E)[part]) / (2 * h)
-                    num_A[:, :, k, L] = (BLENDED.piola(Fk + E)[part] - BLENDED.piola(Fk - E)[part]) / (2 * h)
-            np.testing.assert_allclose(P[part], num_P, rtol=1e-6, atol=1e-8)
-            np.testing.assert_allclose(A[part], num_A, rtol=1e-5, atol=1e-6)
+        for P, A, num_P, num_A in _derivatives_and_differences(BLENDED, Fk):
+            np.testing.assert_allclose(P, num_P, rtol=1e-6, atol=1e-8)
+            np.testing.assert_allclose(A, num_A, rtol=1e-5, atol=1e-6)
     # across the transverse switch of a uniaxial stretch: continuous blended, jumping sharp
     jump = lambda law: abs(law.tangent(np.diag([1.3, 1.0 + 1e-6]))[0][1, 1, 1, 1]
                            - law.tangent(np.diag([1.3, 1.0 - 1e-6]))[0][1, 1, 1, 1])

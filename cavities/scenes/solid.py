@@ -15,9 +15,25 @@ from .base import GRADIENT_FLOW, GRADIENT_FLOW_16_SWEEPS, GRADIENT_FLOW_BDF2, ST
 
 
 # -- liquid-solid through-flow (2.38), (2.48)-(2.49) ----------------------------
-def _liquid_solid_params(params, options):
+def _damage_length(params, options):
+    """L_d = L_d_over_Gamma2 * Gamma2 unless that option is None (the 2D solid's scenes)."""
     if options["L_d_over_Gamma2"] is not None:
         params = params.replace(L_d=options["L_d_over_Gamma2"] * params.Gamma2)
+    return params
+
+
+def _solid_2d_options(only=""):
+    """The 2D solid's numerical options (``only``: a prefix saying where they apply)."""
+    return {"stabilisation": Option(1.0, Range(0.0, math.inf),
+                                    f"{only}friction on the face velocities that the vertices cannot see "
+                                    "(docs/model-2d.md, 'The solid in 2D')"),
+            "split_band": Option(0.0, Range(0.0, 0.1),
+                                 f"{only}half-width of the C2 blend of the tension/compression split in the squared "
+                                 "stretches (0: the sharp split; docs/model-2d.md, 'Newton at the split's switch')")}
+
+
+def _liquid_solid_params(params, options):
+    params = _damage_length(params, options)
     if params.Q0 == 0:
         raise ParameterError("Q0 = 0 is outside the allowed range (0, inf) for scene 'liquid-solid'")
     return params
@@ -155,13 +171,7 @@ LIQUID_SOLID = Scene(
              "mixing": Option(0.0, Range(0.0, 1.0),
                               "weight of the mixing potential Pi_l in (2.49): 1 as printed, 0 for "
                               "the sharp-interface comparison (docs/thesis-errata.md)"),
-             "stabilisation": Option(1.0, Range(0.0, math.inf),
-                                     "2D strip only: friction on the face velocities that the vertices cannot "
-                                     "see (docs/model-2d.md, 'The solid in 2D')"),
-             "split_band": Option(0.0, Range(0.0, 0.1),
-                                  "2D strip only: half-width of the C2 blend of the tension/compression split "
-                                  "in the squared stretches (0: the sharp split; docs/model-2d.md, "
-                                  "'Newton at the split's switch')"),
+             **_solid_2d_options("2D strip only: "),
              **STEP_OPTIONS},
     cells=500, t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-5, dt_max=1.0, max_change=0.5),
@@ -174,12 +184,6 @@ LIQUID_SOLID = Scene(
 
 
 # -- liquid injected into a soft annulus (issue 25): the 2D solid on a mapped grid -------
-def _soft_injection_params(params, options):
-    if options["L_d_over_Gamma2"] is not None:
-        params = params.replace(L_d=options["L_d_over_Gamma2"] * params.Gamma2)
-    return params
-
-
 def _check_soft_injection(params, options):
     if not options["inner_radius"] < options["outer_radius"]:
         raise ParameterError(f"inner_radius = {options['inner_radius']!r} is outside the allowed range "
@@ -210,16 +214,11 @@ SOFT_INJECTION = Scene(
                                        "if set, L_d = this * Gamma2; None keeps L_d"),
              "mixing": Option(0.0, Range(0.0, 1.0),
                               "weight of the mixing potential Pi_l in (2.49) (0: the sharp comparison)"),
-             "stabilisation": Option(1.0, Range(0.0, math.inf),
-                                     "friction on the face velocities that the vertices cannot see "
-                                     "(docs/model-2d.md, 'The solid in 2D')"),
-             "split_band": Option(0.0, Range(0.0, 0.1),
-                                  "half-width of the C2 blend of the tension/compression split in the squared "
-                                  "stretches (0: the sharp split; docs/model-2d.md, 'Newton at the split's switch')"),
+             **_solid_2d_options(),
              **STEP_OPTIONS},
     cells=(16, 64), t_end=20.0, times=(0.0, 0.1, 0.5, 2.0, 20.0),
     stepper=StepperOptions(dt0=1e-4, dt_max=1.0, max_change=0.5),
-    build=_build_soft_injection, steady=True, steady_rate=1e-5, params_from_options=_soft_injection_params,
+    build=_build_soft_injection, steady=True, steady_rate=1e-5, params_from_options=_damage_length,
     check=_check_soft_injection, discretisation=GRADIENT_FLOW,
     interfaces=lambda params, options: {"Gamma2": params.Gamma2} if params.Theta < 1.0 else {},
     # Theta = 1 (the preset): no damage, so neither its cohesion nor its length enters
