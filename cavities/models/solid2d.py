@@ -407,6 +407,36 @@ class LiquidSolid2DModel(Model):
         self._last_system = (M, np.concatenate([rhs_top, rhs_hand]), x_star)
         return sol[:3 * N]
 
+    #: the unknowns of the Newton system, in order, with where each lives (:meth:`newton_matrix`)
+    UNKNOWNS = (("phi", "cells"), ("mu_p", "cells"), ("d", "cells"), ("mu", "cells"), ("v", "free faces"),
+                ("u_x", "vertices"), ("u_y", "vertices"))
+
+    def unknown_slices(self):
+        """{name: slice} of the unknowns (:data:`UNKNOWNS`) in the Newton system's vector."""
+        g = self.grid
+        size = {"cells": g.ncells, "free faces": len(self.free), "vertices": g.nvertices}
+        out, start = {}, 0
+        for name, where in self.UNKNOWNS:
+            out[name] = slice(start, start + size[where])
+            start += size[where]
+        return out
+
+    def newton_matrix(self, dt):
+        """The Newton matrix (csc) of a backward Euler step of size dt from the current state,
+        which is left as it was: one sweep is taken and undone.  For the linear stability of
+        a state (:mod:`cavities.analysis.discrete_stability`)."""
+        saved, t = self.get_state(), getattr(self, "time", 0.0)
+        self.set_history(1.0)
+        self.update_old()
+        self.set_time(t + dt, dt)
+        try:
+            self.sweep(dt, self._solver)
+            return self._last_system[0].tocsc()
+        finally:
+            self.set_state(saved)
+            self.set_time(t)
+            self._update_cells()
+
     def _damage_gradient_force_jacobian(self):
         """d(dE_dgrad/du)/dd (2, nV x N)."""
         g, params = self.grid, self.params
