@@ -270,8 +270,11 @@ def test_the_newton_matrix_is_the_jacobian_of_the_residual(monkeypatch, domain, 
     n, nf, nv = g.ncells, len(model.free), g.nvertices
     x0 = np.concatenate([np.asarray(model.phi.value), np.asarray(model.mu_p.value), np.asarray(model.d.value),
                          model.mu, model.v[model.free], model.u[0], model.u[1]])
+    # off the solution, so that the check sees the whole linearisation (one sweep can come
+    # within 1e-8 of it)
+    x0 = x0 + 1e-6 * np.random.default_rng(11).standard_normal(x0.size)
     M, R0 = _assembled(model, dt, x0, monkeypatch)
-    assert np.max(np.abs(R0)) > 1e-8  # not converged: the check sees the whole linearisation
+    assert np.max(np.abs(R0)) > 1e-8
     edges = np.cumsum([0, n, n, n, n, nf, nv, nv])
     names = ("phi", "mu_p", "d", "mu", "v", "u_x", "u_y")
     rng = np.random.default_rng(3)

@@ -200,7 +200,7 @@ register(
 #: energy off (the damaged run keeps the preset's 1e-4, which sets its cavity edge's width)
 #: ``large_rates`` at the first stiffness: large deformations towards the largest rate with a
 #: steady state (4.21 at D = 2 with the held inner wall: at 3.5 J runs from 0.62 to 2.67)
-FIG2D_SOFT_INJECTION = dict(cells=(32, 128), damaged_cells=(24, 96), rate_cells=(16, 64), rate=0.2,
+FIG2D_SOFT_INJECTION = dict(cells=(32, 128), damaged_cells=(32, 128), rate_cells=(16, 64), rate=0.2,
                             rates=(0.02, 0.05, 0.1, 0.2, 0.5), stiffness=((2.0, 0.1), (0.5, 0.0)),
                             large_rates=(1.0, 2.0, 3.5))
 FIG2D_SOFT_INJECTION_QUICK = dict(cells=(8, 32), damaged_cells=(8, 32), rate_cells=(8, 32), rate=0.2,

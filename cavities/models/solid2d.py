@@ -76,8 +76,12 @@ class LiquidSolid2DModel(Model):
     #: eta sum_f V (v_f - mean of its end vertices' velocity)^2 joins the Darcy dissipation.  It
     #: vanishes for y-invariant and for linear velocity fields (O(h^4) for smooth ones), and
     #: without it the sign-alternating tangential pattern is held only by the left wall's
-    #: vertices (in the y-invariant runs it reached 6e-6 against velocities of 1e-2)
-    STABILISATION = 1.0
+    #: vertices (in the y-invariant runs it reached 6e-6 against velocities of 1e-2).  100, not
+    #: 1: where the damaged skeleton has no tensile stiffness (the soft-injection annulus's
+    #: free edge) a grid-scale pattern grows at a rate of 1.1/eta, resisted by this friction alone
+    #: (benchmarks/soft_injection_stability.py; docs/model-2d.md, "The damaged annulus's unstable
+    #: modes"); the runs that do not have it are the same to round-off at 1 and 100
+    STABILISATION = 100.0
     fractions = ("phi",)
     rate_limited = ("phi",)
 

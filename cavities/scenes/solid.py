@@ -24,9 +24,10 @@ def _damage_length(params, options):
 
 def _solid_2d_options(only=""):
     """The 2D solid's numerical options (``only``: a prefix saying where they apply)."""
-    return {"stabilisation": Option(1.0, Range(0.0, math.inf),
-                                    f"{only}friction on the face velocities that the vertices cannot see "
-                                    "(docs/model-2d.md, 'The solid in 2D')"),
+    return {"stabilisation": Option(models.LiquidSolid2DModel.STABILISATION, Range(0.0, math.inf),
+                                    f"{only}friction eta on the face velocities that the vertices cannot see; a "
+                                    "grid-scale mode of a damaged skeleton grows at about 1.1/eta (docs/model-2d.md, "
+                                    "'The damaged annulus's unstable modes')"),
             "split_band": Option(0.0, Range(0.0, 0.1),
                                  f"{only}half-width of the C2 blend of the tension/compression split in the squared "
                                  "stretches (0: the sharp split; docs/model-2d.md, 'Newton at the split's switch')")}
