@@ -2,7 +2,7 @@
 Fig 2.5's through-flow compression on N cells (1D) and on an N x 3 strip periodic in y (2D).
 
     python benchmarks/solid_2d.py [--sizes 40 200 500] [--t-same 0.01] [--t-scene 2] [--scene-sizes 100 500]
-    python benchmarks/solid_2d.py --sizes --scene-sizes --split-bands 0 1e-3 1e-2 [--band-size 500]
+    python benchmarks/solid_2d.py --sizes --scene-sizes --split-bands 0 1e-3 1e-2 [--band-size 500] [--factorisations every-sweep reuse]
 
 Table 1, "same steps": both models on one schedule (dt0 = 1e-5 growing by 1.5 to 2e-4 whatever the
 sweeps, tol 1e-11) to --t-same, Gamma2 = 1e-4: wall times side by side, the largest difference in
@@ -10,8 +10,9 @@ phi, and the largest |u_y|.  Table 2, "scene settings": `cavities run liquid-sol
 step control (adaptive, tol 1e-6) to --t-scene, 1D against the strip: wall time, steps, rejected
 steps.  Table 3, "split band" (with --split-bands): the strip of --band-size cells at the scene's
 settings to --t-scene for each `split_band` (the C2 blend of the tension/compression split,
-docs/model-2d.md, "Newton at the split's switch") against the 1D run: cost, and the largest
-difference in phi from the 1D run at the end.  Wall times on one core of this machine; the runs
+docs/model-2d.md, "Newton at the split's switch") and each `factorisation` (new LU factors every
+sweep, or reused while the sweeps contract: docs/performance.md, "Reusing the solid's factors")
+against the 1D run: cost, and the largest difference in phi from the 1D run at the end.  Wall times on one core of this machine; the runs
 of a row take turns."""
 import argparse
 import time
@@ -71,23 +72,26 @@ def scene_settings(sizes, t_end):
                   f"{r[name]['failed'] or 'complete'} |")
 
 
-def split_bands(n, t_end, bands):
+def split_bands(n, t_end, bands, factorisations=("every-sweep",)):
     print(f"\nsplit band: the {n} x 3 strip at the scene's settings to t = {t_end:g} against the 1D run")
-    print("| split_band | wall s | steps | rejected (why) | sweeps | max abs phi - phi_1D | volume mismatch | status |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| split_band | factorisation | wall s | steps | rejected (why) | sweeps | factorisations | max abs phi - phi_1D "
+          "| volume mismatch | status |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     why = lambda stats: ", ".join(f"{k} {v}" for k, v in sorted(stats.reasons.items())) or "-"
     settings = lambda sc, o: sc.stepper_options(o)
     ref = _pair(n, t_end, settings, kinds=("1D",))["1D"]
     phi_1d = np.asarray(ref["model"].phi.value)
     s = ref["stats"]
-    print(f"| (1D, {n} cells) | {ref['wall']:.1f} | {s.steps} | {s.rejected} ({why(s)}) | {s.sweeps} | - | - | "
-          f"{ref['failed'] or 'complete'} |")
+    print(f"| (1D, {n} cells) | every sweep | {ref['wall']:.1f} | {s.steps} | {s.rejected} ({why(s)}) | {s.sweeps} | "
+          f"{s.sweeps} | - | - | {ref['failed'] or 'complete'} |")
     for band in bands:
-        r = _pair(n, t_end, settings, kinds=("2D",), split_band=band)["2D"]
-        s, model = r["stats"], r["model"]
-        diff = np.abs(np.asarray(model.phi.value).reshape(3, n) - phi_1d).max()
-        print(f"| {band:g} | {r['wall']:.1f} | {s.steps} | {s.rejected} ({why(s)}) | {s.sweeps} | {diff:.1e} | "
-              f"{model.volume_mismatch():.1e} | {r['failed'] or 'complete'} |", flush=True)
+        for f in factorisations:
+            r = _pair(n, t_end, settings, kinds=("2D",), split_band=band, factorisation=f)["2D"]
+            s, model = r["stats"], r["model"]
+            diff = np.abs(np.asarray(model.phi.value).reshape(3, n) - phi_1d).max()
+            print(f"| {band:g} | {f} | {r['wall']:.1f} | {s.steps} | {s.rejected} ({why(s)}) | {s.sweeps} | "
+                  f"{model.factor_counts['factorisations']} | {diff:.1e} | {model.volume_mismatch():.1e} | "
+                  f"{r['failed'] or 'complete'} |", flush=True)
 
 
 if __name__ == "__main__":
@@ -98,6 +102,7 @@ if __name__ == "__main__":
     ap.add_argument("--scene-sizes", type=int, nargs="*", default=[100])
     ap.add_argument("--split-bands", type=float, nargs="*", default=[])
     ap.add_argument("--band-size", type=int, default=500)
+    ap.add_argument("--factorisations", nargs="+", default=["every-sweep"], choices=("every-sweep", "reuse"))
     args = ap.parse_args()
     fipy_fast.from_environment()  # as the runner does: FiPy's faster builds (CAVITIES_FIPY=stock for FiPy's own)
     if args.sizes:
@@ -105,4 +110,4 @@ if __name__ == "__main__":
     if args.scene_sizes:
         scene_settings(args.scene_sizes, args.t_scene)
     if args.split_bands:
-        split_bands(args.band_size, args.t_scene, args.split_bands)
+        split_bands(args.band_size, args.t_scene, args.split_bands, args.factorisations)

@@ -56,7 +56,7 @@ def test_the_growth_rates_do_not_depend_on_the_shift_that_finds_them(damaged):
     evolved = np.r_[np.arange(sl["phi"].start, sl["phi"].stop), np.arange(sl["u_x"].start, sl["u_y"].stop)]
     np.testing.assert_array_equal(rows, evolved)
     a, b = ds.modes_near(K, B, 1.0, k=4), ds.modes_near(K, B, 4.0, k=4)
-    assert a.largest_rate() == pytest.approx(b.largest_rate(), rel=1e-7)
+    assert a.largest_rate() == pytest.approx(b.largest_rate(), rel=1e-6)   # ARPACK's tolerance 1e-8 on z ~ 1
     # the factors are backward Euler's for those rates
     np.testing.assert_allclose(a.factors, ds.backward_euler_factor(a.rates, 1.0), rtol=1e-12)
 

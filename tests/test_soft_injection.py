@@ -175,3 +175,19 @@ def test_the_committed_soft_injection_figure():
                         os.path.join(tmp, "data", "fig2d_soft_injection"))
         figures.replot("fig2d_soft_injection", tmp)
         compare_nested(json.load(open(os.path.join(tmp, "fig2d_soft_injection.json"))), s, rel=1e-10)
+
+
+def test_reused_factors_reach_the_same_steady_state_with_fewer_factorisations():
+    """factorisation=reuse (a chord iteration over sweeps and steps) against new factors every
+    sweep, damage off and on at 8 x 32: the same steady state to the steady-state test's
+    precision, with fewer factorisations than sweeps."""
+    for theta in (1.0, 1e-4):
+        runs = {f: runner.run("soft-injection", cells=(8, 32), set_values={"Theta": theta, "factorisation": f},
+                              progress=False) for f in ("every-sweep", "reuse")}
+        a, b = runs["every-sweep"], runs["reuse"]
+        assert a.meta["status"] == b.meta["status"] == "steady"
+        counts = b.meta["totals"][-1]
+        assert counts["factorisations"] + counts["reused"] == b.meta["stats"]["sweeps"]
+        assert counts["factorisations"] < 0.6 * b.meta["stats"]["sweeps"]
+        for name, tol in (("phi", 2e-5), ("u_x", 2e-5), ("u_y", 2e-5), ("d", 1e-4)):
+            np.testing.assert_allclose(b.fields[name][-1], a.fields[name][-1], rtol=0, atol=tol, err_msg=f"{name}, Theta {theta}")

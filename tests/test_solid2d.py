@@ -336,7 +336,8 @@ def test_a_homogeneous_deformation_is_in_equilibrium_with_the_neo_hookean_stress
 def test_square_grids_use_the_symmetric_ordering_and_get_the_colamd_run(monkeypatch):
     """From 8 cells across y the extended Newton system is factored with the minimum-degree
     ordering of A^T + A and diagonal pivots (half the wall time at 32^2): on a 12 x 12 grid the
-    same steps and sweeps as with COLAMD, the fields to round-off (measured 9e-14 at 16^2)."""
+    same steps and sweeps as with COLAMD, the fields to round-off (measured 9e-14 at 16^2).  New
+    factors every sweep, so that every sweep uses the ordering."""
     used = {}
     real = linalg.symmetric_order_lu
 
@@ -349,7 +350,8 @@ def test_square_grids_use_the_symmetric_ordering_and_get_the_colamd_run(monkeypa
         monkeypatch.setattr(LiquidSolid2DModel, "SYMMETRIC_ORDER_FROM_NY", from_ny)
         monkeypatch.setattr(linalg, "symmetric_order_lu", counting)
         sc, params, options, cells, _, _ = scenes.setup("liquid-solid", cells=(12, 12),
-                                                        set_values={"Gamma2": (2.0 / 12) ** 2})
+                                                        set_values={"Gamma2": (2.0 / 12) ** 2,
+                                                                    "factorisation": "every-sweep"})
         model = sc.build(sc, sc.domain(cells, options), params, options)
         st = Stepper(model, sc.stepper_options(options).replace(dt0=1e-4, dt_max=1e-4, time_rtol=None, grow=1.0,
                                                                max_change=1.0, tol=1e-10))

@@ -35,6 +35,8 @@ crosses (v = 0) and the liquid enters and leaves at the rate Q0 (w = Q0); gradie
 vanish there; mu is pinned in the first cell (only its differences enter)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
@@ -82,6 +84,10 @@ class LiquidSolid2DModel(Model):
     #: (benchmarks/soft_injection_stability.py; docs/model-2d.md, "The damaged annulus's unstable
     #: modes"); the runs that do not have it are the same to round-off at 1 and 100
     STABILISATION = 100.0
+    #: "reuse": the Newton matrix's LU factors serve later sweeps and steps while the updates
+    #: contract (:meth:`_reuse_solve`); "every-sweep": new factors every sweep
+    #: (docs/performance.md, "Reusing the solid's factors")
+    FACTORISATION = "reuse"
     fractions = ("phi",)
     rate_limited = ("phi",)
 
@@ -115,6 +121,11 @@ class LiquidSolid2DModel(Model):
         self._fipy_faces = g.fipy_faces(self.mesh)
         # the damping of the face-velocity pattern the vertices cannot see (see _stabilised)
         self.stabilisation = float(options.get("stabilisation", self.STABILISATION))
+        # the Newton matrix's factors: new every sweep, or reused while the sweeps contract
+        self.factorisation = options.get("factorisation", self.FACTORISATION)
+        self._factor = None          # {"solve", "dt"} of the last factorisation (reuse)
+        self._reused_last = None     # the last update's size in this attempt (reuse)
+        self.factor_counts = {"factorisations": 0, "reused": 0}
         S = g.velocity_defect
         self._S_damping = (S.T @ sp.diags(self.stabilisation * g.face_volumes) @ S).tocsr()
         self._update_cells()
@@ -179,6 +190,7 @@ class LiquidSolid2DModel(Model):
     def update_old(self):
         super().update_old()
         self.u_old = self.u.copy()
+        self._reused_last = None   # a new attempt: its first sweep may take the last step's factors
 
     def evolved_values(self):
         out = {name: np.array(self.variables[name].value) for name in ("phi", "d")}
@@ -287,18 +299,70 @@ class LiquidSolid2DModel(Model):
         narrower than :attr:`SYMMETRIC_ORDER_FROM_NY`, else the symmetric ordering with
         diagonal pivots and two refinement steps, and COLAMD where that meets a zero pivot or
         leaves a residual above 1e-10 of the right-hand side."""
+        return self._factorise(M)(rhs)
+
+    def _factorise(self, M):
+        """The solve function of :meth:`_lu_solve`'s factors of M."""
+        self.factor_counts["factorisations"] += 1
         if self.grid.ny < self.SYMMETRIC_ORDER_FROM_NY:
-            return splu(M).solve(rhs)
+            return splu(M).solve
         try:
             lu = linalg.symmetric_order_lu(M)
+        except RuntimeError:  # a zero pivot
+            return splu(M).solve
+
+        def solve(rhs):
             sol = lu.solve(rhs)
             for _ in range(2):
                 sol = sol + lu.solve(rhs - M @ sol)
-        except RuntimeError:  # a zero pivot
-            return splu(M).solve(rhs)
-        if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - M @ sol)) > 1e-10 * max(np.max(np.abs(rhs)), 1e-300):
-            return splu(M).solve(rhs)
-        return sol
+            if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - M @ sol)) > 1e-10 * max(np.max(np.abs(rhs)), 1e-300):
+                return splu(M).solve(rhs)
+            return sol
+        return solve
+
+    #: ``factorisation="reuse"``: the factors of an earlier sweep solve for the update while the
+    #: updates shrink by at least this factor from sweep to sweep, and while the step is within
+    #: :attr:`REUSE_DT_RATIO` of the factors' step; otherwise the sweep factorises afresh
+    REUSE_CONTRACTION = 0.25
+    REUSE_DT_RATIO = 2.0
+
+    def _reuse_solve(self, M, rhs, x):
+        """A chord (simplified Newton) sweep: x + F^-1 (rhs - M x) with the factors F of an
+        earlier Newton matrix, the residual always the current one (so the converged state is
+        the same); falls back to new factors of M when the update does not contract
+        (:attr:`REUSE_CONTRACTION`) or dt has moved (:attr:`REUSE_DT_RATIO`)."""
+        r = rhs - M @ x
+        evolved = self._evolved_rows()
+        f = self._factor
+        if f is not None and 1.0 / self.REUSE_DT_RATIO <= self._dt / f["dt"] <= self.REUSE_DT_RATIO:
+            delta = f["solve"](r)
+            size = float(np.max(np.abs(delta[evolved]))) if np.all(np.isfinite(delta)) else math.inf
+            if size < math.inf and (self._reused_last is None or size <= self.REUSE_CONTRACTION * self._reused_last):
+                self._reused_last = size
+                self.factor_counts["reused"] += 1
+                return x + delta
+        # stale factors: the sweep's own, kept for the sweeps after it
+        M = M.tocsc()
+        self._factor = {"solve": self._factorise_plain(M), "dt": self._dt}
+        delta = self._factor["solve"](r)
+        self._reused_last = float(np.max(np.abs(delta[evolved])))
+        return x + delta
+
+    def _factorise_plain(self, M):
+        """LU factors' solve without :meth:`_factorise`'s refinement against M (a reused factor's
+        M is not the sweep's), for :meth:`_reuse_solve`."""
+        self.factor_counts["factorisations"] += 1
+        if self.grid.ny >= self.SYMMETRIC_ORDER_FROM_NY:
+            try:
+                return linalg.symmetric_order_lu(M).solve
+            except RuntimeError:  # a zero pivot
+                pass
+        return splu(M).solve
+
+    def _evolved_rows(self):
+        """The Newton vector's rows of the evolved unknowns phi, d and u (the stepper's update norm)."""
+        sl = self.unknown_slices()
+        return np.r_[sl["phi"], sl["d"], sl["u_x"].start:sl["u_y"].stop]
 
     def _solve_extended(self, A, x, b):
         """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
@@ -402,13 +466,14 @@ class LiquidSolid2DModel(Model):
         add_cols = top - row(A, Z(3 * N, N + nf + 2 * nV))
         rhs_top = b + add_cols @ x_star - np.concatenate([r_phi_add, np.zeros(2 * N)])
         rhs_hand = hand @ x_star - np.concatenate([r_mu, r_v, r_u])
-        sol = self._lu_solve(M, np.concatenate([rhs_top, rhs_hand]))
+        rhs = np.concatenate([rhs_top, rhs_hand])
+        sol = self._reuse_solve(M, rhs, x_star) if self.factorisation == "reuse" else self._lu_solve(M, rhs)
         self.mu = sol[3 * N:4 * N]
         vnew = np.zeros(nF)
         vnew[free] = sol[4 * N:4 * N + nf]
         self.v = vnew
         self.u = np.stack([sol[4 * N + nf:4 * N + nf + nV], sol[4 * N + nf + nV:]])
-        self._last_system = (M, np.concatenate([rhs_top, rhs_hand]), x_star)
+        self._last_system = (M, rhs, x_star)
         return sol[:3 * N]
 
     #: the unknowns of the Newton system, in order, with where each lives (:meth:`newton_matrix`)
@@ -515,4 +580,7 @@ class LiquidSolid2DModel(Model):
         return float(np.max(np.abs(Jxi - Jphi) / Jphi))
 
     def totals(self):
-        return {"solid": self.domain.integrate(1.0 - np.asarray(self.phi.value)), "volume_mismatch": self.volume_mismatch()}
+        out = {"solid": self.domain.integrate(1.0 - np.asarray(self.phi.value)), "volume_mismatch": self.volume_mismatch()}
+        if self.factorisation == "reuse":   # the sweeps so far: how many factorised, how many reused factors
+            out.update(self.factor_counts)
+        return out

@@ -28,6 +28,10 @@ def _solid_2d_options(only=""):
                                     f"{only}friction eta on the face velocities that the vertices cannot see; a "
                                     "grid-scale mode of a damaged skeleton grows at about 1.1/eta (docs/model-2d.md, "
                                     "'The damaged annulus's unstable modes')"),
+            "factorisation": Option(models.LiquidSolid2DModel.FACTORISATION, Choice(("every-sweep", "reuse")),
+                                    f"{only}the Newton matrix's LU: new every sweep, or reused over sweeps and steps "
+                                    "while the updates contract fourfold a sweep (a chord iteration; the same converged "
+                                    "states; docs/performance.md, 'Reusing the solid's factors')"),
             "split_band": Option(0.0, Range(0.0, 0.1),
                                  f"{only}half-width of the C2 blend of the tension/compression split in the squared "
                                  "stretches (0: the sharp split; docs/model-2d.md, 'Newton at the split's switch')")}
