@@ -29,6 +29,17 @@ from .errors import RunFailed
 MIN_INTERFACE_CELLS = 2.0
 
 
+def _resolving_cells(domain, dx, width):
+    """The --cells that put MIN_INTERFACE_CELLS cells across ``width``: N on a 1D or square grid
+    of side ``length``, and a grid of NX x NY cells (an annulus's NR x NTHETA) refined by the
+    factor its smallest cell needs."""
+    shape = getattr(domain, "shape", None)
+    if domain.dim == 2 and shape is not None and len(shape) == 2:
+        f = MIN_INTERFACE_CELLS * dx / width
+        return "x".join(str(int(np.ceil(n * f))) for n in shape)
+    return str(int(np.ceil(MIN_INTERFACE_CELLS * domain.length / width)))
+
+
 def resolution_warnings(scene, params, options, domain):
     """Warnings for interfaces the mesh does not resolve: sqrt(Gamma) under
     MIN_INTERFACE_CELLS of the smallest cell (the results then depend on the grid)."""
@@ -39,7 +50,7 @@ def resolution_warnings(scene, params, options, domain):
         if value and value > 0 and np.sqrt(value) < MIN_INTERFACE_CELLS * dx:
             out.append(f"the interface width sqrt({name}) = {np.sqrt(value):.3g} is {np.sqrt(value) / dx:.2g} "
                        f"cells (dx = {dx:.3g}); below {MIN_INTERFACE_CELLS:g} cells the results depend on "
-                       f"the grid: raise cells to at least {int(np.ceil(MIN_INTERFACE_CELLS * domain.length / np.sqrt(value)))}")
+                       f"the grid: raise cells to at least {_resolving_cells(domain, dx, np.sqrt(value))}")
     return out
 
 

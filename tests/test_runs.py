@@ -405,6 +405,12 @@ def test_an_under_resolved_interface_is_reported_before_the_run(capsys):
     r = runner.run("gas-liquid", set_values={"Gamma": 1e-6}, cells=100, t_end=1e-6, progress=False)
     assert "warning: the interface width sqrt(Gamma)" in capsys.readouterr().err
     assert len(r.meta["warnings"]) == 1
+    # on a 2D grid the suggestion is a grid (an annulus's NR x NTHETA) that resolves the interface
+    scene, p, o, cells, *_ = scenes.setup("soft-injection", None, {"Theta": 1e-4}, (16, 64))
+    w = runner.resolution_warnings(scene, p, o, scene.domain(cells, o))
+    suggested = tuple(int(n) for n in w[0].rsplit("at least ", 1)[1].split("x"))
+    assert len(suggested) == 2 and suggested[0] > 16 and suggested[1] > 64
+    assert runner.resolution_warnings(scene, p, o, scene.domain(suggested, o)) == []
 
 
 def test_single_precision_storage_keeps_the_fields_to_float32(tmp_path):
