@@ -302,23 +302,31 @@ class LiquidSolid2DModel(Model):
         return self._factorise(M)(rhs)
 
     def _factorise(self, M):
-        """The solve function of :meth:`_lu_solve`'s factors of M."""
-        self.factor_counts["factorisations"] += 1
-        if self.grid.ny < self.SYMMETRIC_ORDER_FROM_NY:
-            return splu(M).solve
-        try:
-            lu = linalg.symmetric_order_lu(M)
-        except RuntimeError:  # a zero pivot
-            return splu(M).solve
+        """The solve function of :meth:`_lu_solve`'s factors of M (refined against M when they
+        come from the symmetric ordering)."""
+        plain, symmetric = self._factors(M)
+        if not symmetric:
+            return plain
 
         def solve(rhs):
-            sol = lu.solve(rhs)
+            sol = plain(rhs)
             for _ in range(2):
-                sol = sol + lu.solve(rhs - M @ sol)
+                sol = sol + plain(rhs - M @ sol)
             if not np.all(np.isfinite(sol)) or np.max(np.abs(rhs - M @ sol)) > 1e-10 * max(np.max(np.abs(rhs)), 1e-300):
                 return splu(M).solve(rhs)
             return sol
         return solve
+
+    def _factors(self, M):
+        """(solve, symmetric): the LU factors' solve of M by the ordering of :meth:`_lu_solve`
+        (COLAMD on narrow strips and after a zero pivot), and whether it is the symmetric one."""
+        self.factor_counts["factorisations"] += 1
+        if self.grid.ny >= self.SYMMETRIC_ORDER_FROM_NY:
+            try:
+                return linalg.symmetric_order_lu(M).solve, True
+            except RuntimeError:  # a zero pivot
+                pass
+        return splu(M).solve, False
 
     #: ``factorisation="reuse"``: the factors of an earlier sweep solve for the update while the
     #: updates shrink by at least this factor from sweep to sweep, and while the step is within
@@ -332,7 +340,7 @@ class LiquidSolid2DModel(Model):
         the same); falls back to new factors of M when the update does not contract
         (:attr:`REUSE_CONTRACTION`) or dt has moved (:attr:`REUSE_DT_RATIO`)."""
         r = rhs - M @ x
-        evolved = self._evolved_rows()
+        evolved = self._evolved_rows
         f = self._factor
         if f is not None and 1.0 / self.REUSE_DT_RATIO <= self._dt / f["dt"] <= self.REUSE_DT_RATIO:
             delta = f["solve"](r)
@@ -341,28 +349,20 @@ class LiquidSolid2DModel(Model):
                 self._reused_last = size
                 self.factor_counts["reused"] += 1
                 return x + delta
-        # stale factors: the sweep's own, kept for the sweeps after it
-        M = M.tocsc()
-        self._factor = {"solve": self._factorise_plain(M), "dt": self._dt}
+        # stale factors: the sweep's own (unrefined: later sweeps' matrices are not M), kept
+        self._factor = {"solve": self._factors(M)[0], "dt": self._dt}
         delta = self._factor["solve"](r)
         self._reused_last = float(np.max(np.abs(delta[evolved])))
         return x + delta
 
-    def _factorise_plain(self, M):
-        """LU factors' solve without :meth:`_factorise`'s refinement against M (a reused factor's
-        M is not the sweep's), for :meth:`_reuse_solve`."""
-        self.factor_counts["factorisations"] += 1
-        if self.grid.ny >= self.SYMMETRIC_ORDER_FROM_NY:
-            try:
-                return linalg.symmetric_order_lu(M).solve
-            except RuntimeError:  # a zero pivot
-                pass
-        return splu(M).solve
-
+    @property
     def _evolved_rows(self):
-        """The Newton vector's rows of the evolved unknowns phi, d and u (the stepper's update norm)."""
-        sl = self.unknown_slices()
-        return np.r_[sl["phi"], sl["d"], sl["u_x"].start:sl["u_y"].stop]
+        """The Newton vector's rows of the evolved unknowns phi, d and u (the stepper's update
+        norm), taken once."""
+        if getattr(self, "_evolved_rows_cache", None) is None:
+            sl = self.unknown_slices()
+            self._evolved_rows_cache = np.r_[sl["phi"], sl["d"], sl["u_x"].start:sl["u_y"].stop]
+        return self._evolved_rows_cache
 
     def _solve_extended(self, A, x, b):
         """Assemble the extension around FiPy's matrix A (rows and columns phi, mu_p, d) and solve."""
@@ -495,6 +495,9 @@ class LiquidSolid2DModel(Model):
         which is left as it was: one sweep is taken and undone.  For the linear stability of
         a state (:mod:`cavities.analysis.discrete_stability`)."""
         saved, t = self.get_state(), getattr(self, "time", 0.0)
+        # the sweep's solve must not touch the factors a run reuses, nor their counts
+        kept = (self.factorisation, self._factor, self._reused_last, dict(self.factor_counts))
+        self.factorisation = "every-sweep"
         self.set_history(1.0)
         self.update_old()
         self.set_time(t + dt, dt)
@@ -502,6 +505,7 @@ class LiquidSolid2DModel(Model):
             self.sweep(dt, self._solver)
             return self._last_system[0].tocsc()
         finally:
+            self.factorisation, self._factor, self._reused_last, self.factor_counts = kept
             self.set_state(saved)
             self.set_time(t)
             self._update_cells()
