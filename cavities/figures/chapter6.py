@@ -346,6 +346,7 @@ def _plot_soft_injection(results, png):
 register(
     Figure("fig2d_soft_injection", 6, "Liquid injected into a soft annulus, the 2D solid to steady state: porosity, "
            "damage and stresses in the plane; radial profiles against the axisymmetric large-deformation solution, "
-           "with the damage off and on; the error over injection rates 0.02-0.5 at D = 2 and 0.5",
+           "with the damage off and on; the error over injection rates 0.02-0.5 at D = 2 and 0.5, and at D = 2 up to "
+           "3.5 (the largest steady rate with the held wall is 4.21)",
            _cases_soft_injection, _plot_soft_injection),
 )
